@@ -257,7 +257,7 @@ class Robot:
         self._require_spheres()
         joint_jacobians = pin.computeJointJacobians(self.pin_model, self.pin_data, np.asarray(q, dtype=float))
         pin.updateFramePlacements(self.pin_model, self.pin_data)
-        frame_id = self.frame_id(self.ee_frame)
+        frame_id = self._ee_frame_id
         ee_jacobian = pin.getFrameJacobian(self.pin_model, self.pin_data, frame_id, pin.LOCAL_WORLD_ALIGNED)
         centers = self._sphere_centers_now()
         return Kinematics(
@@ -266,6 +266,10 @@ class Robot:
             sphere_centers=centers,
             sphere_jacobians=self._sphere_jacobians_now(joint_jacobians, centers),
         )
+
+    @functools.cached_property
+    def _ee_frame_id(self) -> int:
+        return self.frame_id(self.ee_frame)
 
     @functools.cached_property
     def _sphere_support(self) -> np.ndarray:

@@ -22,6 +22,10 @@ class ComposedEnergy:
     `score(a)` returns (energy of the quadratic leaves, violation of the bound leaves): the
     optimiser's ranking needs how far an infeasible particle is from feasibility, which the
     bound leaves' -inf does not tell. `energy(a)` is the full sum, -inf where violated.
+
+    Bounds are stored one-sided, rows @ a >= lower: a finite upper bound u of a row r is the
+    row -r with lower bound -u, and an infinite bound is dropped, so a violation is one
+    relu per bound that can be broken.
     """
 
     def __init__(
@@ -34,31 +38,31 @@ class ComposedEnergy:
         if not quadratic and not bounds:
             raise ValueError("a composed energy needs at least one leaf")
         columns = (*quadratic, *bounds)[0].rows.shape[1]
+        bound_rows, bound_lower = [], []
+        for leaf in bounds:
+            below, above = np.isfinite(leaf.lower), np.isfinite(leaf.upper)
+            bound_rows += [leaf.rows[below], -leaf.rows[above]]
+            bound_lower += [leaf.lower[below], -leaf.upper[above]]
 
         def tensor(arrays: list[np.ndarray], empty_shape=(0,)) -> torch.Tensor:
             array = np.concatenate(arrays) if arrays else np.zeros(empty_shape)
             return torch.as_tensor(array, dtype=dtype).to(device)
 
         q = self.quadratic_rows = sum(len(leaf.goal) for leaf in quadratic)
-        h = sum(len(leaf.lower) for leaf in bounds)
-        self.rows_t = tensor([leaf.rows for leaf in (*quadratic, *bounds)], (0, columns)).T
+        self.rows_t = tensor([leaf.rows for leaf in quadratic] + bound_rows, (0, columns)).T
         vectors = tensor(
             [leaf.goal for leaf in quadratic]
-            + [np.full(len(leaf.goal), leaf.weight) for leaf in quadratic]
-            + [leaf.lower for leaf in bounds]
-            + [leaf.upper for leaf in bounds]
+            + [np.full(len(leaf.goal), -leaf.weight) for leaf in quadratic]
+            + bound_lower
         )  # one host-to-device copy, then views
-        self.goal, self.weight = vectors[:q], vectors[q : 2 * q]
-        self.lower, self.upper = vectors[2 * q : 2 * q + h], vectors[2 * q + h :]
+        self.goal, self.negative_weight, self.lower = vectors[:q], vectors[q : 2 * q], vectors[2 * q :]
 
     def score(self, particles: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(energy of the quadratic leaves (N,), total violation of the bound leaves (N,))."""
         task = particles @ self.rows_t
         residual = task[:, : self.quadratic_rows] - self.goal
-        energy = -((residual * residual) @ self.weight)
-        hard = task[:, self.quadratic_rows :]
-        violation = (torch.relu(self.lower - hard) + torch.relu(hard - self.upper)).sum(-1)
-        return energy, violation
+        violation = torch.relu(self.lower - task[:, self.quadratic_rows :]).sum(-1)
+        return (residual * residual) @ self.negative_weight, violation
 
     def energy(self, particles: torch.Tensor) -> torch.Tensor:
         """The log of the unnormalised product of experts (Eq. 4.10)."""

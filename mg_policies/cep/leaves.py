@@ -24,6 +24,7 @@ null set).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,6 +46,14 @@ class BoundLeaf:
     rows: np.ndarray  # (m, n)
     lower: np.ndarray  # (m,)
     upper: np.ndarray  # (m,)
+
+
+@functools.cache
+def _identity(n: int) -> np.ndarray:
+    """The n x n identity, built once per n and read-only (it is shared by every call)."""
+    eye = np.eye(n)
+    eye.flags.writeable = False
+    return eye
 
 
 def truncated_target(x: np.ndarray, x_goal: np.ndarray, alpha: float) -> np.ndarray:
@@ -77,7 +86,7 @@ def target_orientation(
 
 def joint_velocity(qdot: np.ndarray, metric: float, dt: float) -> QuadraticLeaf:
     """Keep joint speeds low (Eqs. A.50-A.52): -||a + qdot / dt||^2 under dt^2 Lambda."""
-    return QuadraticLeaf(np.eye(len(qdot)), -qdot / dt, metric * dt**2)
+    return QuadraticLeaf(_identity(len(qdot)), -qdot / dt, metric * dt**2)
 
 
 def obstacle_acceleration_bound(distance: np.ndarray, distance_rate: np.ndarray, alpha: np.ndarray, dt: float):
@@ -100,4 +109,4 @@ def joint_limits(q: np.ndarray, qdot: np.ndarray, q_lower: np.ndarray, q_upper: 
     """Stay within the joint limits (Eqs. A.47-A.49): a between the accelerations that put
     the next configuration exactly on each limit."""
     lower, upper = 2.0 / dt**2 * (q_lower - q - dt * qdot), 2.0 / dt**2 * (q_upper - q - dt * qdot)
-    return BoundLeaf(np.eye(len(q)), lower, upper)
+    return BoundLeaf(_identity(len(q)), lower, upper)

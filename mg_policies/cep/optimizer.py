@@ -89,6 +89,8 @@ def optimise(
         energy, violation = score(particles)
         key, _ = ranking_key(energy, violation)
         index = torch.argmax(key)
+        if config.steps == 1:
+            return particles[index], violation[index] <= 0
         winners.append(particles[index])
         energies.append(energy[index])
         violations.append(violation[index])
@@ -97,8 +99,6 @@ def optimise(
         fitted_mean, fitted_std = refit(particles, key, config)
         mean = config.smoothing * mean + (1 - config.smoothing) * fitted_mean
         std = config.smoothing * std + (1 - config.smoothing) * fitted_std
-    if config.steps == 1:
-        return winners[0], violations[0] <= 0
     key, feasible = ranking_key(torch.stack(energies), torch.stack(violations))
     index = torch.argmax(key)
     return winners[index], feasible[index]

@@ -120,6 +120,6 @@ class CEPReachController(ReachController):
         """The CEP action (rad/s^2) at configuration state (q, qdot)."""
         q, qdot = np.asarray(q, dtype=float), np.asarray(qdot, dtype=float)
         energy = ComposedEnergy(*self.leaves(q, qdot), device=self.device, dtype=self.dtype)
-        lower, upper = (torch.as_tensor(v, dtype=self.dtype).to(self.device) for v in self.acceleration_box(qdot))
+        lower, upper = torch.as_tensor(np.stack(self.acceleration_box(qdot)), dtype=self.dtype).to(self.device)
         best, _ = optimise(energy.score, lower, upper, self.optimiser, self.generator)
         return best.cpu().double().numpy()

@@ -54,13 +54,13 @@ def arm_state(robot: Robot, q: np.ndarray, qdot: np.ndarray) -> ArmState:
 class ObstaclePairs:
     """Body-sphere x obstacle-sphere pairs (Eqs. A.40-A.42), as (S, O) arrays: `distance`
     between centres, its `rate`, `alpha` the least allowed centre distance (r_body +
-    r_obstacle + margin), and the unit vectors `direction` (3, S, O) from obstacle to body
+    r_obstacle + margin), and the `offset` vectors (3, S, O) from obstacle to body centre
     (coordinates first: numpy broadcasts far faster over the long axes)."""
 
     distance: np.ndarray
     rate: np.ndarray
     alpha: np.ndarray
-    direction: np.ndarray
+    offset: np.ndarray
 
 
 def obstacle_pairs(
@@ -69,9 +69,8 @@ def obstacle_pairs(
     by_coordinate = np.ascontiguousarray  # (3, k) copies: broadcasting over strided views is slow
     offset = by_coordinate(state.sphere_centers.T)[:, :, None] - by_coordinate(obstacle_centers.T)[:, None, :]
     distance = np.sqrt((offset * offset).sum(0))
-    direction = offset / distance
-    rate = (direction * by_coordinate(state.sphere_velocities.T)[:, :, None]).sum(0)
-    return ObstaclePairs(distance, rate, body_radii[:, None] + obstacle_radii[None, :] + margin, direction)
+    rate = (offset * by_coordinate(state.sphere_velocities.T)[:, :, None]).sum(0) / distance
+    return ObstaclePairs(distance, rate, body_radii[:, None] + obstacle_radii[None, :] + margin, offset)
 
 
 def sphere_reach(state: ArmState, max_acceleration: np.ndarray) -> np.ndarray:
@@ -83,7 +82,7 @@ def sphere_reach(state: ArmState, max_acceleration: np.ndarray) -> np.ndarray:
 def pair_projection(state: ArmState, pairs: ObstaclePairs, sphere: np.ndarray, obstacle: np.ndarray) -> np.ndarray:
     """(K, n) rows mapping joint accelerations to the acceleration of the body point along the
     pair's direction (Eq. A.42), for the pairs (sphere[k], obstacle[k])."""
-    direction = pairs.direction[:, sphere, obstacle]
+    direction = pairs.offset[:, sphere, obstacle] / pairs.distance[sphere, obstacle]
     return np.einsum("ik,kij->kj", direction, state.sphere_jacobians[sphere])
 
 

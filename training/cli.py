@@ -90,7 +90,7 @@ def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
 
     import torch
 
-    from mg_envs.data.lasa import LASA_SHAPES, NORTH_POLE
+    from mg_envs.data.lasa import LASA_SHAPES, LIEFLOWS_RADIUS, NORTH_POLE, lasa_on_sphere
     from mg_policies.iflow import load_checkpoint
     from training.eval_cage import parse_list
     from training.eval_lasa import (
@@ -98,6 +98,7 @@ def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
         lasa_s2_jobs,
         plot_antipode_fields,
         plot_metric_bars,
+        plot_reproductions,
         run_lasa_s2_job,
         summary_rows,
     )
@@ -108,16 +109,21 @@ def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
     shapes = parse_list(args.shapes, LASA_SHAPES, "shapes")
     out = Path(args.out or (Path(args.json).with_suffix("") if args.json else "runs/lasa_s2"))
     checkpoints = out / "checkpoints"
-    jobs = lasa_s2_jobs(models, shapes, args.seed, args.iterations, str(checkpoints))
-    meta = run_metadata(args.seed, iterations=args.iterations, checkpoints=str(checkpoints))
+    radius = LIEFLOWS_RADIUS if args.radius is None else args.radius
+    jobs = lasa_s2_jobs(models, shapes, args.seed, args.iterations, str(checkpoints), radius)
+    meta = run_metadata(args.seed, iterations=args.iterations, radius=radius, checkpoints=str(checkpoints))
     rows = run_jobs(run_lasa_s2_job, jobs, desc="eval lasa-s2", unit="fit", **runner_kwargs(args))
     report("eval lasa-s2", rows, meta, args.json)
     print()
     report("eval lasa-s2 summary", summary_rows(rows), meta, None)
     plot_metric_bars(rows, out / "metrics.png")
-    fields = {model: load_checkpoint(checkpoints / f"{model}_{shapes[0]}.pt")[0] for model in models}
-    plot_antipode_fields(fields, torch.tensor(NORTH_POLE, dtype=torch.float64), out / f"antipode_{shapes[0]}.png")
-    print(f"wrote {out}/metrics.png, {out}/antipode_{shapes[0]}.png and the fitted fields in {checkpoints}")
+    for shape in shapes:
+        fields = {model: load_checkpoint(checkpoints / f"{model}_{shape}.pt")[0] for model in models}
+        plot_reproductions(fields, lasa_on_sphere(shape, radius=radius), out / "reproductions" / f"{shape}.png")
+        if shape == shapes[0]:
+            plot_antipode_fields(fields, torch.tensor(NORTH_POLE, dtype=torch.float64), out / f"antipode_{shape}.png")
+    print(f"wrote {out}/metrics.png, {out}/antipode_{shapes[0]}.png, {out}/reproductions/<shape>.png")
+    print(f"and the fitted fields in {checkpoints}")
 
 
 def cmd_eval_lasa_2d(args: argparse.Namespace) -> None:
@@ -187,6 +193,12 @@ def build_parser() -> argparse.ArgumentParser:
     lasa_s2.add_argument("--models", default="bounded,coupling,kernel", help="bounded, coupling, kernel, mlp or all")
     lasa_s2.add_argument("--shapes", default="all", help="LASA shape names or all (default all 30)")
     lasa_s2.add_argument("--iterations", type=int, default=1000, help="training iterations per fit (default 1000)")
+    lasa_s2.add_argument(
+        "--radius",
+        type=float,
+        default=None,
+        help="distance (rad) of the demonstrations' farthest point from the goal (default pi - 0.1, as LieFlows)",
+    )
     lasa_s2.add_argument("--out", default=None, help="figures and checkpoints (default: the JSON path without .json)")
     add_job_arguments(lasa_s2)
     lasa_s2.set_defaults(run=cmd_eval_lasa_s2)

@@ -4,7 +4,7 @@
 
 For every shape and model a field is fitted by behavioural cloning (`mg_policies.iflow.fit`) to
 the shape's demonstrations on S² (`mg_envs.data.lasa.lasa_on_sphere`: 3 demonstrations of 250
-points, the farthest π − 0.1 rad from the goal at the north pole, dt 0.01 s), then
+points, the farthest `radius` rad from the goal at the north pole, dt 0.01 s), then
 - reproduces each demonstration from its first point for its duration (`rollout_s2`), compared
   in the goal's tangent coordinates (rad): `mse`, `area` (swept area), `dtw`, means over the
   demonstrations;
@@ -16,6 +16,13 @@ Models: `bounded` (the thesis's bounded neural-ODE flow between first covers), `
 (affine coupling INN on R²) and `kernel` (random-Fourier-feature coupling INN), all inside the
 same stable architecture (Eq. 3.19-3.22), and `mlp`, an unconstrained tangent-space field.
 Rows: `{"model", "shape", "mse", "area", "dtw", "instability_pct", "train_time_s"}`.
+
+`radius` defaults to π − 0.1, the scaling of the authors' training scripts (LieFlows
+``V_S2LASA``): the demonstrations then pass within 0.1 rad of the first cover's boundary, the
+antipode, where the bounded flow is pinned to the identity (its displacement at distance d
+from the boundary is at most ((1 + γ)^K − 1)·d), so shapes that first move away from the goal
+are hard for it. The S² LASA files stored in the same repository (``data/LASA_S2_dataset``, 24
+shapes) place the farthest point 1.0 to 2.5 rad from the goal.
 
 `lasa-2d`: the Euclidean ImitationFlow (Sec. 3.2.2) on the planar shapes: all 7 demonstrations,
 `PLANAR_POINTS` points each, positions and velocities divided by the shape's largest |coordinate|
@@ -35,7 +42,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from mg_envs.data.lasa import lasa_on_sphere, load_lasa
+from mg_envs.data.lasa import LIEFLOWS_RADIUS, lasa_on_sphere, load_lasa
 from mg_envs.lie import s2
 from mg_policies.iflow import (
     BoundedFlow,
@@ -82,6 +89,7 @@ class LasaS2Job:
     seed: int
     iterations: int
     checkpoint_dir: str | None = None
+    radius: float = LIEFLOWS_RADIUS
 
 
 def reproduction_errors(field, demos) -> dict[str, float]:
@@ -111,7 +119,7 @@ def _float64_velocity(field):
 
 def run_lasa_s2_job(job: LasaS2Job) -> dict[str, Any]:
     """Fit `job.model` to `job.shape` and return its result row."""
-    demos = lasa_on_sphere(job.shape)
+    demos = lasa_on_sphere(job.shape, radius=job.radius)
     field = build_field(job.model, job.seed)
     log = fit(
         field, list(demos.positions), demos.goal, dt=demos.dt, iterations=job.iterations, seed=job.seed, progress=False
@@ -140,8 +148,10 @@ def run_lasa_s2_job(job: LasaS2Job) -> dict[str, Any]:
     }
 
 
-def lasa_s2_jobs(models, shapes, seed: int, iterations: int, checkpoint_dir: str | None) -> list[LasaS2Job]:
-    return [LasaS2Job(m, s, seed, iterations, checkpoint_dir) for s in shapes for m in models]
+def lasa_s2_jobs(
+    models, shapes, seed: int, iterations: int, checkpoint_dir: str | None, radius: float = LIEFLOWS_RADIUS
+) -> list[LasaS2Job]:
+    return [LasaS2Job(m, s, seed, iterations, checkpoint_dir, radius) for s in shapes for m in models]
 
 
 # --- the Euclidean iFlow on planar LASA --------------------------------------------------------
@@ -256,6 +266,44 @@ def plot_antipode_fields(fields: dict[str, Any], goal: torch.Tensor, path: Path,
     figure.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=120)
+    plt.close(figure)
+
+
+def plot_reproductions(fields: dict[str, Any], demos, path: Path) -> None:
+    """Each model's field over the whole first cover in the goal's tangent coordinates (arrows
+    scaled by speed), the demonstrations (black) and the field's reproductions from their
+    starts (red); the circle is the first cover's boundary ‖x̂‖ = π."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    goal = torch.as_tensor(demos.goal, dtype=torch.float64)
+    positions = torch.as_tensor(demos.positions, dtype=torch.float64)
+    grid = torch.linspace(-3.0, 3.0, 25, dtype=torch.float64)
+    u = torch.stack(torch.meshgrid(grid, grid, indexing="xy"), -1).reshape(-1, 2)
+    u = u[u.norm(dim=-1) < 3.05]
+    figure, axes = plt.subplots(1, len(fields), figsize=(3.8 * len(fields), 3.9), squeeze=False)
+    for axis, (name, field) in zip(axes[0], fields.items()):
+        dtype = next(field.parameters()).dtype
+        with torch.no_grad():
+            v = field.tangent_velocity(u.to(dtype)).double()
+        paths = metrics.rollout_s2(_float64_velocity(field), positions[:, 0], goal, demos.dt, positions.shape[1] - 1)
+        reproduced = s2.log_coords(goal.expand_as(paths), paths).numpy()
+        axis.quiver(u[:, 0], u[:, 1], v[:, 0], v[:, 1], color="0.55", angles="xy", width=0.004)
+        for demonstration, reproduction in zip(demos.tangent, reproduced):
+            axis.plot(demonstration[:, 0], demonstration[:, 1], "k-", lw=2)
+            axis.plot(reproduction[:, 0], reproduction[:, 1], "r-", lw=1.3)
+        axis.add_patch(plt.Circle((0, 0), np.pi, fill=False, lw=0.8))
+        axis.plot(0, 0, "b*", markersize=9)
+        axis.set_title(name)
+        axis.set_aspect("equal")
+        axis.set_xlim(-3.3, 3.3)
+        axis.set_ylim(-3.3, 3.3)
+    figure.suptitle(f"{demos.shape}: demonstrations (black), reproductions (red), goal's tangent plane (rad)")
+    figure.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=100)
     plt.close(figure)
 
 

@@ -92,14 +92,18 @@ class LasaS2Job:
     radius: float = LIEFLOWS_RADIUS
 
 
-def reproduction_errors(field, demos) -> dict[str, float]:
-    """mse, area and dtw of the field's reproductions of `demos` (a `SphereDemonstrations`)."""
+def reproductions(field, demos) -> np.ndarray:
+    """The field's roll-outs from each demonstration's first point for its duration, in the
+    goal's tangent coordinates (rad), shaped like `demos.tangent`."""
     goal = torch.as_tensor(demos.goal, dtype=torch.float64)
     positions = torch.as_tensor(demos.positions, dtype=torch.float64)
-    steps = positions.shape[1] - 1
-    paths = metrics.rollout_s2(_float64_velocity(field), positions[:, 0], goal, demos.dt, steps)
-    reproduced = s2.log_coords(goal.expand_as(paths), paths).numpy()
-    pairs = list(zip(reproduced, demos.tangent))
+    paths = metrics.rollout_s2(_float64_velocity(field), positions[:, 0], goal, demos.dt, positions.shape[1] - 1)
+    return s2.log_coords(goal.expand_as(paths), paths).numpy()
+
+
+def reproduction_errors(field, demos) -> dict[str, float]:
+    """mse, area and dtw of the field's reproductions of `demos` (a `SphereDemonstrations`)."""
+    pairs = list(zip(reproductions(field, demos), demos.tangent))
     return {
         "mse": float(np.mean([metrics.mse(r, d) for r, d in pairs])),
         "area": float(np.mean([metrics.swept_area(r, d) for r, d in pairs])),
@@ -278,8 +282,6 @@ def plot_reproductions(fields: dict[str, Any], demos, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    goal = torch.as_tensor(demos.goal, dtype=torch.float64)
-    positions = torch.as_tensor(demos.positions, dtype=torch.float64)
     grid = torch.linspace(-3.0, 3.0, 25, dtype=torch.float64)
     u = torch.stack(torch.meshgrid(grid, grid, indexing="xy"), -1).reshape(-1, 2)
     u = u[u.norm(dim=-1) < 3.05]
@@ -288,8 +290,7 @@ def plot_reproductions(fields: dict[str, Any], demos, path: Path) -> None:
         dtype = next(field.parameters()).dtype
         with torch.no_grad():
             v = field.tangent_velocity(u.to(dtype)).double()
-        paths = metrics.rollout_s2(_float64_velocity(field), positions[:, 0], goal, demos.dt, positions.shape[1] - 1)
-        reproduced = s2.log_coords(goal.expand_as(paths), paths).numpy()
+        reproduced = reproductions(field, demos)
         axis.quiver(u[:, 0], u[:, 1], v[:, 0], v[:, 1], color="0.55", angles="xy", width=0.004)
         for demonstration, reproduction in zip(demos.tangent, reproduced):
             axis.plot(demonstration[:, 0], demonstration[:, 1], "k-", lw=2)

@@ -110,6 +110,41 @@ def test_composed_energy_is_the_sum_of_the_leaves():
     np.testing.assert_allclose(composed, expected, rtol=1e-12)
 
 
+def random_energy(backend):
+    """A composed energy of two quadratic leaves and a tight two-sided bound, in numpy or torch."""
+    rng = np.random.default_rng(7)
+    quadratic = [leaves.QuadraticLeaf(rng.normal(size=(3, 7)), rng.normal(size=3), 0.5) for _ in range(2)]
+    bound = leaves.BoundLeaf(rng.normal(size=(9, 7)), np.full(9, -4.0), np.full(9, 4.0))
+    return ComposedEnergy(quadratic, [bound], device=None if backend == "numpy" else "cpu", dtype=torch.float64)
+
+
+def test_numpy_and_torch_compositions_score_alike():
+    particles = RNG.normal(scale=3.0, size=(256, 7))
+    in_numpy = random_energy("numpy").score(particles)
+    in_torch = random_energy("torch").score(torch.as_tensor(particles))
+    for a, b in zip(in_numpy, in_torch):
+        np.testing.assert_allclose(a, b.numpy(), rtol=1e-12, atol=1e-12)
+    assert 0 < (in_numpy[1] > 0).sum() < len(particles)  # both feasible and infeasible particles
+
+
+@pytest.mark.parametrize("method", ["cem", "rwr"])
+def test_numpy_and_torch_optimisers_draw_the_same_particles(method):
+    config = OptimiserConfig(particles=40, steps=4, method=method)
+    box = np.full(7, 6.0)
+    best_numpy, feasible_numpy = optimise(
+        random_energy("numpy").score, -box, box, config, torch.Generator().manual_seed(3)
+    )
+    best_torch, feasible_torch = optimise(
+        random_energy("torch").score,
+        -torch.as_tensor(box),
+        torch.as_tensor(box),
+        config,
+        torch.Generator().manual_seed(3),
+    )
+    assert isinstance(best_numpy, np.ndarray) and bool(feasible_numpy) == bool(feasible_torch)
+    np.testing.assert_allclose(best_numpy, best_torch.numpy(), rtol=1e-9, atol=1e-9)
+
+
 def gaussian_product_mean(quadratic):
     precision = sum(leaf.weight * leaf.rows.T @ leaf.rows for leaf in quadratic)
     return np.linalg.solve(precision, sum(leaf.weight * leaf.rows.T @ leaf.goal for leaf in quadratic))

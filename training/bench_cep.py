@@ -2,9 +2,13 @@
 
 States are recorded once per scene by rolling CEP (50 particles, one step) out from a seeded
 start, so every controller is timed on identical, realistic states (arm near obstacles, in
-motion). Each setting is timed over every recorded state after a warm-up; rows give the
-median and 95th percentile in milliseconds. On CUDA each call ends with the action on the
-host, so the timing includes the device round trip a controller pays.
+motion). The controllers take turns every `BLOCK` states (each CEP setting, then RMP and APF),
+over `repeats` passes of the states after a warm-up: a slow spell of a shared host (they last
+seconds here and can double a step's time) then weighs on all of them alike, so their ratios
+hold, while each runs long enough to keep its caches warm, as in a control loop (turns at
+every state slowed every controller down by ~1.7x in our runs). Rows give the median and 95th
+percentile in milliseconds. On CUDA each call ends with the action on the host, so the timing
+includes the device round trip a controller pays.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from mg_policies.cep.optimizer import OptimiserConfig
 from mg_policies.cep.reach import CEPReachController
 
 WARMUP = 20
+BLOCK = 50  # states a controller runs before the next one takes its turn
 
 
 def record_states(scene: str, goal: str, count: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -44,16 +49,23 @@ def record_states(scene: str, goal: str, count: int, seed: int) -> list[tuple[np
     return states
 
 
-def time_controller(controller, states: list[tuple[np.ndarray, np.ndarray]]) -> dict[str, float]:
-    """Median and p95 (ms) of `controller.joint_acceleration` over the states."""
-    for q, qdot in states[:WARMUP]:
-        controller.joint_acceleration(q, qdot)
-    times = []
-    for q, qdot in states:
-        start = time.perf_counter()
-        controller.joint_acceleration(q, qdot)
-        times.append(time.perf_counter() - start)
-    return {"median_ms": 1e3 * float(np.median(times)), "p95_ms": 1e3 * float(np.percentile(times, 95))}
+def time_controllers(
+    controllers: list, states: list[tuple[np.ndarray, np.ndarray]], repeats: int, desc: str = "bench cep"
+) -> list[dict[str, float]]:
+    """Median and p95 (ms) of each controller's `joint_acceleration`, the controllers taking
+    turns every `BLOCK` states, over `repeats` passes of the states."""
+    for controller in controllers:
+        for q, qdot in states[:WARMUP]:
+            controller.joint_acceleration(q, qdot)
+    times = [[] for _ in controllers]
+    blocks = [states[i : i + BLOCK] for i in range(0, len(states), BLOCK)] * repeats
+    for block in tqdm(blocks, desc=desc, unit="block"):
+        for controller, spent in zip(controllers, times):
+            for q, qdot in block:
+                start = time.perf_counter()
+                controller.joint_acceleration(q, qdot)
+                spent.append(time.perf_counter() - start)
+    return [{"median_ms": 1e3 * float(np.median(t)), "p95_ms": 1e3 * float(np.percentile(t, 95))} for t in times]
 
 
 def bench_cep(
@@ -65,6 +77,7 @@ def bench_cep(
     states_per_scene: int = 500,
     seed: int = 0,
     baselines: tuple[str, ...] = ("rmp", "apf"),
+    repeats: int = 3,
 ) -> list[dict[str, Any]]:
     rows = []
     for scene in scenes:
@@ -72,18 +85,15 @@ def bench_cep(
         env = gym.make("mg/CageReach-v0", scene=scene, goal=goal)
         problem = reaching.reach_problem(env)
         settings = list(product(particles, steps))
-        for count, iterations in tqdm(settings, desc=f"bench cep {scene}", unit="setting"):
-            controller = CEPReachController(
-                problem, optimiser=OptimiserConfig(particles=count, steps=iterations), device=device, seed=seed
-            )
-            timing = time_controller(controller, states)
-            rows.append(
-                {"method": "cep", "scene": scene, "particles": count, "steps": iterations, "device": device, **timing}
-            )
-        for name in baselines:
-            controller = getattr(reaching, name)(env, seed).controller
-            timing = time_controller(controller, states)
-            rows.append({"method": name, "scene": scene, "particles": None, "steps": None, "device": "cpu", **timing})
+        controllers = [
+            CEPReachController(problem, optimiser=OptimiserConfig(particles=n, steps=i), device=device, seed=seed)
+            for n, i in settings
+        ] + [getattr(reaching, name)(env, seed).controller for name in baselines]
+        timings = time_controllers(controllers, states, repeats, desc=f"bench cep {scene}")
+        labels = [("cep", n, i, device) for n, i in settings] + [(name, None, None, "cpu") for name in baselines]
+        for (method, count, iterations, where), timing in zip(labels, timings):
+            row = {"method": method, "scene": scene, "particles": count, "steps": iterations, "device": where}
+            rows.append(row | timing)
         env.close()
     return rows
 

@@ -45,9 +45,18 @@ def cmd_bench_cep(args: argparse.Namespace) -> None:
 
     threads = with_threads(args.threads)
     scenes = parse_scenes(args.scenes)
-    meta = run_metadata(args.seed, torch_threads=threads, states_per_scene=args.states, goal=args.goal)
+    meta = run_metadata(
+        args.seed, torch_threads=threads, states_per_scene=args.states, repeats=args.repeats, goal=args.goal
+    )
     rows = bench_cep(
-        scenes, int_list(args.particles), int_list(args.steps), args.goal, args.device, args.states, args.seed
+        scenes,
+        int_list(args.particles),
+        int_list(args.steps),
+        args.goal,
+        args.device,
+        args.states,
+        args.seed,
+        repeats=args.repeats,
     )
     report("bench cep", rows, meta, args.json)
     if args.ablation:
@@ -171,7 +180,8 @@ def build_parser() -> argparse.ArgumentParser:
     cep.add_argument("--goal", choices=("position", "pose"), default="position")
     cep.add_argument("--device", default="cpu", help="torch device of the CEP particles (cpu, cuda)")
     cep.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
-    cep.add_argument("--states", type=int, default=500, help="recorded states timed per setting (default 500)")
+    cep.add_argument("--states", type=int, default=500, help="recorded states per scene (default 500)")
+    cep.add_argument("--repeats", type=int, default=3, help="passes over the states (default 3)")
     cep.add_argument("--ablation", action="store_true", help="also the particles x steps success table (Table 4.6)")
     add_runner_arguments(cep, episodes=10)
     cep.set_defaults(run=cmd_bench_cep)

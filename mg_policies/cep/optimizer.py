@@ -10,17 +10,35 @@ Scores come as (energy, violation): a particle with violation > 0 breaks a hard 
 energy is -inf). Feasible particles rank by energy, above every infeasible one; infeasible
 ones rank by least violation, so that a step with no feasible particle still returns the
 action that breaks the hard energies least instead of an arbitrary one.
+
+The same code runs on numpy arrays (the CPU path of a control step: a few tens of particles,
+where torch's per-operation overhead would dominate) and on torch tensors (any device); the
+noise always comes from a `torch.Generator`, so both draw the same particles for a seed.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 
-ScoreFn = Callable[[torch.Tensor], tuple[torch.Tensor, torch.Tensor]]
+Array = np.ndarray | torch.Tensor
+ScoreFn = Callable[[Array], tuple[Array, Array]]
 METHODS = ("cem", "rwr")
+
+
+def _namespace(array: Array):
+    return torch if isinstance(array, torch.Tensor) else np
+
+
+def standard_normal(shape: tuple[int, int], like: Array, generator: torch.Generator | None) -> Array:
+    """N(0, I) draws of `like`'s kind, dtype and device, from the torch `generator`."""
+    if isinstance(like, torch.Tensor):
+        return torch.randn(shape, generator=generator, dtype=like.dtype, device=like.device)
+    return torch.randn(shape, generator=generator, dtype=torch.float64).numpy().astype(like.dtype, copy=False)
 
 
 @dataclass(frozen=True)
@@ -48,47 +66,54 @@ class OptimiserConfig:
             raise ValueError("elite_fraction must be in (0, 1] and smoothing in [0, 1)")
 
 
-def ranking_key(energy: torch.Tensor, violation: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+def ranking_key(energy: Array, violation: Array) -> tuple[Array, Array]:
     """(key, feasible): key orders particles among those of equal feasibility; when no
     particle is feasible it is -violation. Computed without a host synchronisation."""
+    xp = _namespace(energy)
     feasible = violation <= 0
-    key = torch.where(feasible.any(), torch.where(feasible, energy, -torch.inf), -violation)
+    key = xp.where(feasible.any(), xp.where(feasible, energy, -math.inf), -violation)
     return key, feasible
 
 
-def refit(particles: torch.Tensor, key: torch.Tensor, config: OptimiserConfig) -> tuple[torch.Tensor, torch.Tensor]:
+def refit(particles: Array, key: Array, config: OptimiserConfig) -> tuple[Array, Array]:
     """Mean and standard deviation fitted to the particles (Eq. 4.17 or 4.18)."""
+    xp = _namespace(key)
     if config.method == "cem":
         elite_count = max(1, int(-(-config.elite_fraction * len(key) // 1)))
-        elite = particles[torch.topk(key, elite_count).indices]
-        return elite.mean(0), elite.std(0, correction=0)
+        order = np.argsort(-key, kind="stable") if xp is np else torch.argsort(-key, stable=True)
+        elite = particles[order[:elite_count]]  # stable: ties (-inf keys) by index, on either backend
+        return elite.mean(0), xp.std(elite, 0, correction=0)
     # the temperature acts on keys in units of their spread, so one beta suits every energy scale
-    finite = torch.isfinite(key)
-    count = finite.sum().clamp_min(1)
-    mean = torch.where(finite, key, 0.0).sum() / count
-    spread = torch.sqrt(torch.where(finite, (key - mean) ** 2, 0.0).sum() / count).clamp_min(1e-12)
-    weights = torch.softmax(config.temperature * key / spread, dim=0)
+    finite = xp.isfinite(key)
+    count = xp.clip(finite.sum(), 1, None)
+    mean = xp.where(finite, key, 0.0).sum() / count
+    spread = xp.clip(xp.sqrt(xp.where(finite, (key - mean) ** 2, 0.0).sum() / count), 1e-12, None)
+    logits = config.temperature * key / spread
+    weights = xp.exp(logits - logits.max())  # the softmax, shifted against overflow
+    weights = weights / weights.sum()
     mean = weights @ particles
-    return mean, torch.sqrt(weights @ (particles - mean) ** 2)
+    return mean, xp.sqrt(weights @ (particles - mean) ** 2)
 
 
 def optimise(
     score: ScoreFn,
-    lower: torch.Tensor,
-    upper: torch.Tensor,
+    lower: Array,
+    upper: Array,
     config: OptimiserConfig,
     generator: torch.Generator | None = None,
-) -> tuple[torch.Tensor, torch.Tensor]:
-    """Best particle within [lower, upper] and whether it is feasible (a 0-dim bool tensor)."""
-    mean = torch.zeros_like(lower)  # the first draw is centred at 0 (below, without the add)
+) -> tuple[Array, Array]:
+    """Best particle within [lower, upper] (numpy arrays or torch tensors; `score` takes the
+    same kind) and whether it is feasible (a 0-dim bool)."""
+    xp = _namespace(lower)
+    mean = xp.zeros_like(lower)  # the first draw is centred at 0 (below, without the add)
     std = (config.initial_std / 2) * (upper - lower)
     winners, energies, violations = [], [], []  # each iteration's best particle
     for iteration in range(config.steps):
-        noise = torch.randn((config.particles, len(lower)), generator=generator, dtype=lower.dtype, device=lower.device)
-        particles = torch.clamp(std * noise if iteration == 0 else mean + std * noise, lower, upper)
+        noise = standard_normal((config.particles, len(lower)), lower, generator)
+        particles = xp.clip(std * noise if iteration == 0 else mean + std * noise, lower, upper)
         energy, violation = score(particles)
         key, _ = ranking_key(energy, violation)
-        index = torch.argmax(key)
+        index = xp.argmax(key)
         if config.steps == 1:
             return particles[index], violation[index] <= 0
         winners.append(particles[index])
@@ -99,6 +124,6 @@ def optimise(
         fitted_mean, fitted_std = refit(particles, key, config)
         mean = config.smoothing * mean + (1 - config.smoothing) * fitted_mean
         std = config.smoothing * std + (1 - config.smoothing) * fitted_std
-    key, feasible = ranking_key(torch.stack(energies), torch.stack(violations))
-    index = torch.argmax(key)
+    key, feasible = ranking_key(xp.stack(energies), xp.stack(violations))
+    index = xp.argmax(key)
     return winners[index], feasible[index]

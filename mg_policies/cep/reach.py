@@ -3,8 +3,8 @@ end effector, every body sphere x obstacle sphere pair and the joints, maximised
 sampling optimiser of Alg. 6 at every control step.
 
 Per step, the leaves' experts are built once in numpy (`leaves`); the particles are then
-scored on the policy's torch device by `ComposedEnergy`: one matrix product and a few
-element-wise ops.
+scored by `ComposedEnergy`, one matrix product and a few element-wise ops: in numpy on the
+CPU, on the policy's torch device otherwise.
 """
 
 from __future__ import annotations
@@ -54,7 +54,9 @@ class CEPReachController(ReachController):
         problem: the task (`ReachProblem`).
         energies, optimiser: parameters (ReachEnergies, OptimiserConfig; defaults if None).
         device, dtype: where and in what precision the particles are scored (default dtype:
-            float64 on the CPU, float32 elsewhere).
+            float64 on the CPU, float32 elsewhere). On the CPU in float64 they are scored in
+            numpy, which draws the same particles (from the same torch generator) and is
+            cheaper for a control step's few tens of particles; elsewhere in torch.
         seed: seed of the optimiser's torch.Generator.
     """
 
@@ -73,6 +75,7 @@ class CEPReachController(ReachController):
         # float64 on the CPU shares memory with the numpy leaves; float32 on accelerators
         self.dtype = dtype or (torch.float64 if self.device.type == "cpu" else torch.float32)
         self.generator = torch.Generator(device=self.device).manual_seed(seed)
+        self._in_numpy = self.device.type == "cpu" and self.dtype == torch.float64
 
     def leaves(self, q: np.ndarray, qdot: np.ndarray) -> tuple[list[leaves.QuadraticLeaf], list[leaves.BoundLeaf]]:
         """Every leaf's expert at (q, qdot) (Alg. 6, first loop), numpy on the CPU."""
@@ -119,7 +122,12 @@ class CEPReachController(ReachController):
     def joint_acceleration(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
         """The CEP action (rad/s^2) at configuration state (q, qdot)."""
         q, qdot = np.asarray(q, dtype=float), np.asarray(qdot, dtype=float)
-        energy = ComposedEnergy(*self.leaves(q, qdot), device=self.device, dtype=self.dtype)
-        lower, upper = torch.as_tensor(np.stack(self.acceleration_box(qdot)), dtype=self.dtype).to(self.device)
+        device = None if self._in_numpy else self.device
+        energy = ComposedEnergy(*self.leaves(q, qdot), device=device, dtype=self.dtype)
+        box = np.stack(self.acceleration_box(qdot))
+        if self._in_numpy:
+            best, _ = optimise(energy.score, box[0], box[1], self.optimiser, self.generator)
+            return best
+        lower, upper = torch.as_tensor(box, dtype=self.dtype).to(self.device)
         best, _ = optimise(energy.score, lower, upper, self.optimiser, self.generator)
         return best.cpu().double().numpy()

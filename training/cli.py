@@ -202,7 +202,8 @@ def build_parser() -> argparse.ArgumentParser:
     lasa_s2 = experiments.add_parser("lasa-s2", help="stable vector fields on S² from LASA (thesis Fig. 3.8, 3.9)")
     lasa_s2.add_argument("--models", default="bounded,coupling,kernel", help="bounded, coupling, kernel, mlp or all")
     lasa_s2.add_argument("--shapes", default="all", help="LASA shape names or all (default all 30)")
-    lasa_s2.add_argument("--iterations", type=int, default=1000, help="training iterations per fit (default 1000)")
+    # 3000: the time-dependent bounded flow still improves markedly from 1000 to 3000
+    lasa_s2.add_argument("--iterations", type=int, default=3000, help="training iterations per fit (default 3000)")
     lasa_s2.add_argument(
         "--radius",
         type=float,

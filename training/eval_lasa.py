@@ -12,7 +12,8 @@ points, the farthest `radius` rad from the goal at the north pole, dt 0.01 s), t
   `HORIZON_S` seconds: `instability_pct` is the share that ends farther than `TOLERANCE` rad
   from the goal.
 
-Models: `bounded` (the thesis's bounded neural-ODE flow between first covers), `coupling`
+Models: `bounded` (the thesis's bounded neural-ODE flow between first covers, here of a
+time-dependent field ψ(x, t), see `BoundedFlow`), `coupling`
 (affine coupling INN on R²) and `kernel` (random-Fourier-feature coupling INN), all inside the
 same stable architecture (Eq. 3.19-3.22), and `mlp`, an unconstrained tangent-space field.
 Rows: `{"model", "shape", "mse", "area", "dtw", "instability_pct", "train_time_s"}`.
@@ -71,7 +72,7 @@ def build_field(model: str, seed: int) -> StableVectorField | MLPVectorField:
     if model == "mlp":
         return MLPVectorField(chart, seed=seed)
     flows = {
-        "bounded": lambda: BoundedFlow(chart, steps=BOUNDED_STEPS, seed=seed),
+        "bounded": lambda: BoundedFlow(chart, steps=BOUNDED_STEPS, time_dependent=True, seed=seed),
         "coupling": lambda: CouplingFlow(chart.dim, seed=seed),
         "kernel": lambda: KernelCouplingFlow(chart.dim, seed=seed),
     }

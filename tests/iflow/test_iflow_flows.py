@@ -41,10 +41,11 @@ def test_bounded_phi_inverse_inverts_phi_for_any_weights(manifold, generator, pe
     torch.testing.assert_close(field.phi_inverse(z, goal), x, atol=1e-6, rtol=0)
 
 
+@pytest.mark.parametrize("time_dependent", [False, True], ids=["autonomous", "time"])
 @pytest.mark.parametrize("weight_scale", [0.0, 1.0, 10.0])
-def test_bounded_flow_jacobian_is_certified(manifold, generator, perturb, weight_scale):
+def test_bounded_flow_jacobian_is_certified(manifold, generator, perturb, weight_scale, time_dependent):
     """‖J_F − I‖ ≤ γ per step ⇒ the singular values of J_f lie in [(1 − γ)^K, (1 + γ)^K]."""
-    flow = perturb(bounded(manifold.chart, seed=4), generator, weight_scale)
+    flow = perturb(bounded(manifold.chart, seed=4, time_dependent=time_dependent), generator, weight_scale)
     _, J = flow(manifold.random_coords(256, generator))
     singular = torch.linalg.svdvals(J)
     gamma, K = flow.step_lipschitz, flow.steps
@@ -52,14 +53,15 @@ def test_bounded_flow_jacobian_is_certified(manifold, generator, perturb, weight
     assert (singular - 1).abs().max() > 1e-4  # not the identity
 
 
+@pytest.mark.parametrize("time_dependent", [False, True], ids=["autonomous", "time"])
 @pytest.mark.parametrize("chart", [S2Chart(), pytest.param("so3", id="so3")], ids=["s2", "so3"])
-def test_bounded_flow_tends_to_the_identity_at_the_boundary(chart, generator, perturb):
+def test_bounded_flow_tends_to_the_identity_at_the_boundary(chart, generator, perturb, time_dependent):
     """‖f(x̂) − x̂‖ ≤ ((1 + γ)^K − 1)·(π − ‖x̂‖), f stays in the cover, and f = id where α = 0."""
     if chart == "so3":
         from mg_policies.iflow import SO3Chart
 
         chart = SO3Chart()
-    flow = perturb(bounded(chart, seed=5), generator, 1.0)
+    flow = perturb(bounded(chart, seed=5, time_dependent=time_dependent), generator, 1.0)
     constant = (1 + flow.step_lipschitz) ** flow.steps - 1
     direction = torch.randn(64, chart.dim, generator=generator, dtype=torch.float64)
     direction = direction / torch.linalg.vector_norm(direction, dim=-1, keepdim=True)
@@ -86,10 +88,11 @@ def test_bounded_flow_keeps_rigid_positions_in_the_workspace(generator, perturb)
 
 FLOWS = {
     "bounded": lambda chart, dim: BoundedFlow(chart, hidden=16, seed=7),
+    "bounded_time": lambda chart, dim: BoundedFlow(chart, hidden=16, time_dependent=True, seed=7),
     "coupling": lambda chart, dim: CouplingFlow(dim, hidden=16, seed=7),
     "kernel": lambda chart, dim: KernelCouplingFlow(dim, features=16, seed=7),
 }
-NOISE = {"bounded": 3.0, "coupling": 0.3, "kernel": 0.05}  # the couplings are unbounded
+NOISE = {"bounded": 3.0, "bounded_time": 3.0, "coupling": 0.3, "kernel": 0.05}  # the couplings are unbounded
 
 
 @pytest.mark.parametrize("kind", sorted(FLOWS))

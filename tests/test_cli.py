@@ -62,6 +62,16 @@ def test_bench_cep_times_cep_and_the_baselines_on_the_same_states(tmp_path):
     assert all(0 < r["median_ms"] <= r["p95_ms"] for r in rows)
 
 
+def test_bench_cep_ablation_counts_successes_per_setting(tmp_path):
+    path = tmp_path / "cep.json"
+    common = ["--scenes", "one_obstacle", "--particles", "2,20", "--steps", "1", "--states", "25", "--repeats", "1"]
+    main(["bench", "cep", *common, "--ablation", "--episodes", "2", "--json", str(path)])
+    rows = read(tmp_path / "cep_ablation.json")
+    assert [(r["particles"], r["steps"], r["episodes"]) for r in rows] == [(2, 1, 2), (20, 1, 2)]
+    assert all(0 <= r["success"] + r["collide"] <= 2 for r in rows)
+    assert (rows[1]["success"], rows[1]["collide"]) == (2, 0)  # 20 particles pass the obstacle from these starts
+
+
 def test_bad_lists_are_rejected():
     with pytest.raises(ValueError, match="unknown methods"):
         parse_list("cep,mpc", ("cep", "rmp", "apf"), "methods")

@@ -14,6 +14,7 @@ includes the device round trip a controller pays.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from itertools import product
 from typing import Any
 
@@ -115,7 +116,8 @@ def ablation(
     jobs = []
     for count, iterations in product(particles, steps):
         for job in cage_jobs(["cep"], scenes, goal, episodes, seed, {"particles": count, "steps": iterations}):
-            job.tags.update(particles=count, steps=iterations)
-            jobs.append(job)
+            # not "steps": an episode row's own "steps" (its length) would overwrite it
+            jobs.append(replace(job, tags={**job.tags, "particles": count, "optimisation_steps": iterations}))
     rows = run_episodes(jobs, desc="ablation", **runner)
-    return summarise(rows, by=("method", "scene", "goal", "particles", "steps"))
+    table = summarise(rows, by=("method", "scene", "goal", "particles", "optimisation_steps"))
+    return [{("steps" if key == "optimisation_steps" else key): value for key, value in row.items()} for row in table]

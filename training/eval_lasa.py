@@ -63,7 +63,10 @@ STARTS = 500
 ROLLOUT_DT = 0.05  # s, Euler step on S² of the instability roll-outs
 HORIZON_S = 20.0  # 8x the demonstrations' 2.5 s
 TOLERANCE = 0.05  # rad
-BOUNDED_STEPS = 10  # Euler steps of the bounded flow (5 in the authors' code; 10 fits LASA better)
+# Euler steps of the bounded flow (5 in the authors' code). At 2 rad, 3000 iterations, 20 steps
+# of the time-dependent field reproduced BendedLine with MSE 0.17 and GShape 0.05 (10 steps:
+# 0.53 and 0.50): each step's Lipschitz bound limits how much one step can deform.
+BOUNDED_STEPS = 20
 
 
 def build_field(model: str, seed: int) -> StableVectorField | MLPVectorField:

@@ -125,9 +125,7 @@ class CEPReachController(ReachController):
         device = None if self._in_numpy else self.device
         energy = ComposedEnergy(*self.leaves(q, qdot), device=device, dtype=self.dtype)
         box = np.stack(self.acceleration_box(qdot))
-        if self._in_numpy:
-            best, _ = optimise(energy.score, box[0], box[1], self.optimiser, self.generator)
-            return best
-        lower, upper = torch.as_tensor(box, dtype=self.dtype).to(self.device)
-        best, _ = optimise(energy.score, lower, upper, self.optimiser, self.generator)
-        return best.cpu().double().numpy()
+        if not self._in_numpy:
+            box = torch.as_tensor(box, dtype=self.dtype).to(self.device)
+        best, _ = optimise(energy.score, box[0], box[1], self.optimiser, self.generator)
+        return best if self._in_numpy else best.cpu().double().numpy()

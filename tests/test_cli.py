@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from training.cli import main
@@ -106,7 +107,10 @@ def test_eval_lasa_s2_rows_figures_and_checkpoints(tmp_path):
     out = tmp_path / "lasa"
     assert (out / "metrics.png").stat().st_size > 0 and (out / "antipode_Angle.png").stat().st_size > 0
     assert (out / "reproductions" / "Angle.png").stat().st_size > 0
-    assert sorted(p.name for p in (out / "checkpoints").iterdir()) == ["bounded_Angle.pt", "coupling_Angle.pt"]
+    saved = sorted(p.name for p in (out / "checkpoints").iterdir())
+    assert saved == [f"{m}_Angle{end}" for m in ("bounded", "coupling") for end in (".pt", "_reproductions.npy")]
+    reproduced = np.load(out / "checkpoints" / "bounded_Angle_reproductions.npy")
+    assert reproduced.shape == (3, 250, 2)  # the 3 demonstrations' roll-outs, in tangent coordinates
 
 
 def test_eval_lasa_2d_rows(tmp_path):

@@ -97,6 +97,7 @@ def cmd_eval_cage(args: argparse.Namespace) -> None:
 def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
     from pathlib import Path
 
+    import numpy as np
     import torch
 
     from mg_envs.data.lasa import LASA_SHAPES, LIEFLOWS_RADIUS, NORTH_POLE, lasa_on_sphere
@@ -108,6 +109,7 @@ def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
         plot_antipode_fields,
         plot_metric_bars,
         plot_reproductions,
+        reproductions_path,
         run_lasa_s2_job,
         summary_rows,
     )
@@ -127,8 +129,11 @@ def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
     report("eval lasa-s2 summary", summary_rows(rows), meta, None)
     plot_metric_bars(rows, out / "metrics.png")
     for shape in shapes:
-        fields = {model: load_checkpoint(checkpoints / f"{model}_{shape}.pt")[0] for model in models}
-        plot_reproductions(fields, lasa_on_sphere(shape, radius=radius), out / "reproductions" / f"{shape}.png")
+        paths = {model: checkpoints / f"{model}_{shape}.pt" for model in models}
+        fields = {model: load_checkpoint(path)[0] for model, path in paths.items()}
+        reproduced = {model: np.load(reproductions_path(path)) for model, path in paths.items()}
+        demos = lasa_on_sphere(shape, radius=radius)
+        plot_reproductions(fields, reproduced, demos, out / "reproductions" / f"{shape}.png")
         if shape == shapes[0]:
             plot_antipode_fields(fields, torch.tensor(NORTH_POLE, dtype=torch.float64), out / f"antipode_{shape}.png")
     print(f"wrote {out}/metrics.png, {out}/antipode_{shapes[0]}.png, {out}/reproductions/<shape>.png")

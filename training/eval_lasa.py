@@ -105,9 +105,14 @@ def reproductions(field, demos) -> np.ndarray:
     return s2.log_coords(goal.expand_as(paths), paths).numpy()
 
 
-def reproduction_errors(field, demos) -> dict[str, float]:
-    """mse, area and dtw of the field's reproductions of `demos` (a `SphereDemonstrations`)."""
-    pairs = list(zip(reproductions(field, demos), demos.tangent))
+def reproductions_path(checkpoint: Path) -> Path:
+    """Where `run_lasa_s2_job` saves the reproductions of the field in `checkpoint`."""
+    return checkpoint.with_name(checkpoint.stem + "_reproductions.npy")
+
+
+def reproduction_errors(reproduced: np.ndarray, demos) -> dict[str, float]:
+    """mse, area and dtw of reproductions (`reproductions`) of `demos` (a `SphereDemonstrations`)."""
+    pairs = list(zip(reproduced, demos.tangent))
     return {
         "mse": float(np.mean([metrics.mse(r, d) for r, d in pairs])),
         "area": float(np.mean([metrics.swept_area(r, d) for r, d in pairs])),
@@ -143,14 +148,16 @@ def run_lasa_s2_job(job: LasaS2Job) -> dict[str, Any]:
         tolerance=TOLERANCE,
         seed=job.seed,
     )
+    reproduced = reproductions(field, demos)
     if job.checkpoint_dir is not None:
         path = Path(job.checkpoint_dir) / f"{job.model}_{job.shape}.pt"
         path.parent.mkdir(parents=True, exist_ok=True)
         save_checkpoint(path, field, {"shape": job.shape, "seed": job.seed, "iterations": job.iterations})
+        np.save(reproductions_path(path), reproduced)  # for the figures, without rolling out again
     return {
         "model": job.model,
         "shape": job.shape,
-        **reproduction_errors(field, demos),
+        **reproduction_errors(reproduced, demos),
         "instability_pct": unstable,
         "train_time_s": log.seconds,
     }
@@ -277,10 +284,11 @@ def plot_antipode_fields(fields: dict[str, Any], goal: torch.Tensor, path: Path,
     plt.close(figure)
 
 
-def plot_reproductions(fields: dict[str, Any], demos, path: Path) -> None:
+def plot_reproductions(fields: dict[str, Any], reproduced: dict[str, np.ndarray], demos, path: Path) -> None:
     """Each model's field over the whole first cover in the goal's tangent coordinates (arrows
     scaled by speed), the demonstrations (black) and the field's reproductions from their
-    starts (red); the circle is the first cover's boundary ‖x̂‖ = π."""
+    starts (red, `reproduced[model]` from `reproductions`); the circle is the first cover's
+    boundary ‖x̂‖ = π."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -294,9 +302,8 @@ def plot_reproductions(fields: dict[str, Any], demos, path: Path) -> None:
         dtype = next(field.parameters()).dtype
         with torch.no_grad():
             v = field.tangent_velocity(u.to(dtype)).double()
-        reproduced = reproductions(field, demos)
         axis.quiver(u[:, 0], u[:, 1], v[:, 0], v[:, 1], color="0.55", angles="xy", width=0.004)
-        for demonstration, reproduction in zip(demos.tangent, reproduced):
+        for demonstration, reproduction in zip(demos.tangent, reproduced[name]):
             axis.plot(demonstration[:, 0], demonstration[:, 1], "k-", lw=2)
             axis.plot(reproduction[:, 0], reproduction[:, 1], "r-", lw=1.3)
         axis.add_patch(plt.Circle((0, 0), np.pi, fill=False, lw=0.8))

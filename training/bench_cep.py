@@ -6,9 +6,9 @@ motion). The controllers take turns every `BLOCK` states (each CEP setting, then
 over `repeats` passes of the states after a warm-up: a slow spell of a shared host (they last
 seconds here and can double a step's time) then weighs on all of them alike, so their ratios
 hold, while each runs long enough to keep its caches warm, as in a control loop (turns at
-every state slowed every controller down by ~1.7x in one comparison here). Rows give the median and 95th
-percentile in milliseconds. On CUDA each call ends with the action on the host, so the timing
-includes the device round trip a controller pays.
+every state slowed every controller down by ~1.7x in one comparison here). Rows give the
+median and 95th percentile in milliseconds. On CUDA each call ends with the action on the
+host, so the timing includes the device round trip a controller pays.
 """
 
 from __future__ import annotations

@@ -116,9 +116,11 @@ class BoundedFlow(nn.Module):
         if torch.is_grad_enabled() or self._cache is None or self._cache[0] != key:
             params = self.net.effective()
             origin = x.new_zeros(self.dim)
-            times = range(self.steps) if self.time_dependent else [0]  # autonomous: one ψ(0) for all
-            psi0 = [self._psi(params, origin, k, jacobian=False)[0] for k in times]
-            prepared = params, psi0 if self.time_dependent else psi0 * self.steps
+            if self.time_dependent:
+                psi0 = [self._psi(params, origin, k, jacobian=False)[0] for k in range(self.steps)]
+            else:  # one ψ(0) serves every step
+                psi0 = [self._psi(params, origin, 0, jacobian=False)[0]] * self.steps
+            prepared = params, psi0
             if torch.is_grad_enabled():
                 return prepared
             self._cache = key, prepared

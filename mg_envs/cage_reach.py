@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import gymnasium as gym
@@ -39,6 +40,18 @@ def matrix_to_quaternion(rotation: np.ndarray) -> np.ndarray:
     quat = np.zeros(4)
     mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rotation).reshape(9))
     return quat
+
+
+@dataclasses.dataclass(frozen=True)
+class FlangeState:
+    """The flange at configuration q: pose, achieved goal, distance (m) and angle (rad) to the target."""
+
+    q: np.ndarray
+    position: np.ndarray
+    rotation: np.ndarray
+    achieved_goal: np.ndarray
+    distance: float
+    angle: float
 
 
 class CageReachEnv(ArmEnv, GoalEnv):
@@ -133,6 +146,7 @@ class CageReachEnv(ArmEnv, GoalEnv):
         self._target_quat = matrix_to_quaternion(self.scene.target_rotation)
         self._desired_goal = self._goal_vector(self.scene.target_position, self._target_quat)
         self._collided = False
+        self._flange_state: FlangeState | None = None
         self.observation_space = self._observation_space()
 
     def _observation_space(self) -> gym.spaces.Dict:
@@ -177,23 +191,26 @@ class CageReachEnv(ArmEnv, GoalEnv):
         raise RuntimeError(f"scene {self.scene.name}: no collision-free start found in 1000 draws")
 
     # --- observation, reward, outcome ------------------------------------------------------
-    def _flange(self) -> tuple[np.ndarray, np.ndarray]:
-        pose = self.robot.fk(self.q)
-        return pose[:3, 3], pose[:3, :3]
-
-    def _achieved_goal(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
-        return self._goal_vector(position, matrix_to_quaternion(rotation) if self.goal == "pose" else None)
-
-    def _goal_error(self) -> tuple[float, float]:
-        """Distance (m) and angle (rad) from the flange to the target now."""
-        distance, angle = self._distance_and_angle(self._achieved_goal(*self._flange()), self._desired_goal)
-        return float(distance), float(angle)
+    def _flange(self) -> FlangeState:
+        """The flange pose and its error to the target at the arm's configuration now,
+        computed once per configuration (observation, reward and outcome all read it)."""
+        q = self.q
+        if self._flange_state is None or not np.array_equal(q, self._flange_state.q):
+            pose = self.robot.fk(q)
+            position, rotation = pose[:3, 3], pose[:3, :3]
+            achieved = self._goal_vector(position, matrix_to_quaternion(rotation) if self.goal == "pose" else None)
+            distance, angle = self._distance_and_angle(achieved, self._desired_goal)
+            self._flange_state = FlangeState(q, position, rotation, achieved, float(distance), float(angle))
+        return self._flange_state
 
     def _get_obs(self) -> dict[str, np.ndarray]:
-        position, rotation = self._flange()
-        achieved = self._achieved_goal(position, rotation)
-        observation = np.concatenate([self.q, self.qdot, position, rotation[:, :2].T.reshape(6)])
-        return {"observation": observation, "achieved_goal": achieved, "desired_goal": self._desired_goal.copy()}
+        flange = self._flange()
+        observation = np.concatenate([flange.q, self.qdot, flange.position, flange.rotation[:, :2].T.reshape(6)])
+        return {
+            "observation": observation,
+            "achieved_goal": flange.achieved_goal.copy(),
+            "desired_goal": self._desired_goal.copy(),
+        }
 
     def _distance_and_angle(self, achieved: np.ndarray, desired: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         distance = np.linalg.norm(achieved[..., :3] - desired[..., :3], axis=-1)
@@ -213,14 +230,14 @@ class CageReachEnv(ArmEnv, GoalEnv):
         return False
 
     def _get_reward(self, action: np.ndarray) -> tuple[float, dict[str, float]]:
-        distance, angle = self._goal_error()
-        reward = float(reach_reward(distance, angle))
-        return reward, {"distance": distance, "angle": angle}
+        flange = self._flange()
+        reward = float(reach_reward(flange.distance, flange.angle))
+        return reward, {"distance": flange.distance, "angle": flange.angle}
 
     def evaluate(self) -> dict[str, Any]:
-        distance, angle = self._goal_error()
+        flange = self._flange()
         self._collided = self._collided or self.robot_touches(self._obstacle_mask)
-        success = bool(distance < POSITION_TOLERANCE and angle < ANGLE_TOLERANCE)
+        success = bool(flange.distance < POSITION_TOLERANCE and flange.angle < ANGLE_TOLERANCE)
         return {"success": success, "is_success": success, "collision": self._collided}
 
     def _terminated(self, info: dict[str, Any]) -> bool:

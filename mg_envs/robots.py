@@ -187,13 +187,13 @@ class Robot:
 
     def fk(self, q: np.ndarray, frame: str | None = None) -> np.ndarray:
         """Pose (4x4) of `frame` (default: the end effector) at configuration q."""
-        frame_id = self.frame_id(frame or self.ee_frame)
+        frame_id = self._ee_frame_id if frame is None else self.frame_id(frame)
         pin.framesForwardKinematics(self.pin_model, self.pin_data, np.asarray(q, dtype=float))
         return self.pin_data.oMf[frame_id].homogeneous.copy()
 
     def frame_jacobian(self, q: np.ndarray, frame: str | None = None) -> np.ndarray:
         """6 x nv Jacobian of `frame` (default: the end effector), rows (linear; angular)."""
-        frame_id = self.frame_id(frame or self.ee_frame)
+        frame_id = self._ee_frame_id if frame is None else self.frame_id(frame)
         return pin.computeFrameJacobian(
             self.pin_model, self.pin_data, np.asarray(q, dtype=float), frame_id, pin.LOCAL_WORLD_ALIGNED
         )

@@ -90,8 +90,11 @@ class ArmEnv(gym.Env):
         self.actuator_ids = self._robot_actuators()
         self.robot_geoms = self._robot_geoms()
         self._robot_geom_mask = self.geom_mask(self.robot_geoms)
+        self._runaway_speed = DIVERGENCE_VELOCITY_FACTOR * robot.velocity_limits
         self._acc_command = np.zeros(model.nv)
-        self._step_contacts = np.zeros((0, 2), dtype=int)
+        self._torque = np.zeros(model.nv)
+        self._no_contacts = np.zeros((0, 2), dtype=int)
+        self._step_contacts = self._no_contacts
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(robot.nv,), dtype=np.float32)
 
     # --- mapping the robot into the scene ---------------------------------------------------
@@ -125,11 +128,11 @@ class ArmEnv(gym.Env):
     # --- state -----------------------------------------------------------------------------
     @property
     def q(self) -> np.ndarray:
-        return self.data.qpos[self.qpos_ids].copy()
+        return self.data.qpos[self.qpos_ids]  # indexing by an id array copies
 
     @property
     def qdot(self) -> np.ndarray:
-        return self.data.qvel[self.dof_ids].copy()
+        return self.data.qvel[self.dof_ids]
 
     def get_state(self) -> dict[str, np.ndarray | float]:
         """The full simulator state (every body, not only the robot)."""
@@ -161,6 +164,8 @@ class ArmEnv(gym.Env):
     # --- contacts --------------------------------------------------------------------------
     def _touching_now(self) -> np.ndarray:
         """(n, 2) geom ids of the contacts now that touch or penetrate (distance <= 0)."""
+        if not self.data.ncon:
+            return self._no_contacts
         contact = self.data.contact
         return contact.geom[contact.dist <= 0.0]
 
@@ -210,27 +215,26 @@ class ArmEnv(gym.Env):
             acc = action * self.max_joint_acceleration
         else:
             acc = (action * vmax - qdot) / self.control_dt
-        return np.clip(acc, (-vmax - qdot) / self.control_dt, (vmax - qdot) / self.control_dt)
+        return np.minimum(np.maximum(acc, (-vmax - qdot) / self.control_dt), (vmax - qdot) / self.control_dt)
 
-    def _apply_computed_torque(self, acc: np.ndarray) -> None:
-        """tau = M a* + c - tau_passive on the robot's motors (after mj_step1)."""
-        self._acc_command[:] = 0.0
-        self._acc_command[self.dof_ids] = acc
-        torque = np.zeros(self.model.nv)
+    def _apply_computed_torque(self) -> None:
+        """tau = M a* + c - tau_passive on the robot's motors (after mj_step1), a* the
+        commanded acceleration of this step."""
+        torque = self._torque
         mujoco.mj_mulM(self.model, self.data, torque, self._acc_command)
         torque += self.data.qfrc_bias - self.data.qfrc_passive
         limits = self.robot.torque_limits
-        self.data.ctrl[self.actuator_ids] = np.clip(torque[self.dof_ids], -limits, limits)
+        self.data.ctrl[self.actuator_ids] = np.minimum(np.maximum(torque[self.dof_ids], -limits), limits)
 
     def do_simulation(self, action: np.ndarray) -> bool:
         """Run one control step; returns False (and restores the state) if it diverged."""
         before = self.get_state()
-        acc = self._commanded_acceleration(action)
+        self._acc_command[self.dof_ids] = self._commanded_acceleration(action)  # other dofs stay 0
         touching = []
         for _ in range(self.substeps):
             mujoco.mj_step1(self.model, self.data)  # collision detection for the current state
             touching.append(self._touching_now())
-            self._apply_computed_torque(acc)
+            self._apply_computed_torque()
             mujoco.mj_step2(self.model, self.data)
         mujoco.mj_kinematics(self.model, self.data)
         mujoco.mj_collision(self.model, self.data)
@@ -242,8 +246,8 @@ class ArmEnv(gym.Env):
         return True
 
     def _diverged(self) -> bool:
-        state_finite = np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(self.data.qvel))
-        runaway = np.any(np.abs(self.qdot) > DIVERGENCE_VELOCITY_FACTOR * self.robot.velocity_limits)
+        state_finite = np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all()
+        runaway = (np.abs(self.qdot) > self._runaway_speed).any()
         bad_acceleration = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
         return not state_finite or runaway or bad_acceleration
 

@@ -70,6 +70,22 @@ def test_reward_matches_compute_reward_batched(goal):
     assert np.all(0 < batched) and np.all(batched <= 1)
 
 
+def test_observation_and_outcome_follow_a_state_set_from_outside():
+    """The flange pose is memoised per configuration: writing the joints straight into
+    MuJoCo's data must still move the observed flange, the reward and the distance."""
+    env = CageReachEnv(scene="one_obstacle", goal="pose")
+    env.reset(seed=0)
+    before = env._get_obs()["observation"][14:17]
+    q = env.q + 0.1
+    env.data.qpos[env.qpos_ids] = q
+    obs, reward, info = env._get_obs(), *env._get_reward(None)
+    flange = env.robot.fk(q)
+    np.testing.assert_allclose(obs["observation"][14:17], flange[:3, 3], atol=1e-12)
+    assert np.linalg.norm(obs["observation"][14:17] - before) > 0.01
+    assert info["distance"] == pytest.approx(np.linalg.norm(flange[:3, 3] - env.scene.target_position), abs=1e-12)
+    assert reward == env.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)
+
+
 @pytest.mark.parametrize("goal", ["position", "pose"])
 def test_success_at_the_target_pose(goal):
     env = CageReachEnv(scene="one_obstacle", goal=goal)

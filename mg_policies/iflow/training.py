@@ -170,13 +170,15 @@ def field_from_config(config: dict) -> StableVectorField | MLPVectorField:
 
 
 def save_checkpoint(path: str | Path, field: StableVectorField | MLPVectorField, config: dict | None = None) -> None:
-    """Write field config, state_dict, dtype and the caller's plain ``config`` dict to ``path``."""
+    """Write field config, state_dict, dtype and the caller's plain ``config`` dict to ``path``
+    (its folder is created if missing)."""
     config = {} if config is None else config
     try:
         json.dumps([field.config, config])
     except TypeError as error:
         raise TypeError(f"checkpoint configs must be plain JSON-like data: {error}") from None
     dtype = str(next(field.parameters()).dtype).removeprefix("torch.")
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
     torch.save({"field": field.config, "dtype": dtype, "state_dict": field.state_dict(), "config": config}, path)
 
 

@@ -83,7 +83,7 @@ def test_fit_shows_a_progress_bar(capsys):
 )
 def test_checkpoint_round_trip_gives_identical_velocities(tmp_path, generator, perturb, field):
     perturb(field, generator, 0.1)
-    path = tmp_path / "field.pt"
+    path = tmp_path / "runs" / "field.pt"  # a folder that does not exist yet
     save_checkpoint(path, field, {"shape": "curve", "dt": 0.02})
     payload = torch.load(path, weights_only=True)
     assert payload["config"] == {"shape": "curve", "dt": 0.02}

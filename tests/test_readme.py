@@ -1,0 +1,32 @@
+"""The README's Python examples run as written and print what the README says they print."""
+
+import contextlib
+import io
+import re
+from pathlib import Path
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def python_blocks() -> list[str]:
+    return re.findall(r"```python\n(.*?)```", README.read_text(), re.S)
+
+
+def test_readme_examples_run_in_order_and_reach_their_goals(tmp_path, monkeypatch):
+    """One namespace for all blocks, as a reader pasting them into one session; the CEP
+    episode reaches the target without collision and the S² field policy reaches the goal."""
+    monkeypatch.chdir(tmp_path)
+    blocks = python_blocks()
+    assert len(blocks) >= 4
+    namespace: dict = {}
+    printed = {}
+    for block in blocks:
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            exec(compile(block, str(README), "exec"), namespace)
+        printed[block] = out.getvalue().split()
+    cep_episode = next(b for b in blocks if "cep(env" in b)
+    s2_policy = next(b for b in blocks if "FieldPolicy(" in b)
+    assert printed[cep_episode] == ["True", "False"]  # success, collision
+    assert printed[s2_policy] == ["True"]
+    assert (tmp_path / "runs" / "sshape_field.pt").is_file()

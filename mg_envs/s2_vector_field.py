@@ -11,6 +11,7 @@ import torch
 
 from mg_envs.core.arm_env import check_finite_action
 from mg_envs.core.goal_env import GoalEnv
+from mg_envs.core.rendering import check_render_mode
 from mg_envs.core.sphere_scene import SphereScene
 from mg_envs.data.lasa import NORTH_POLE, SphereDemonstrations, lasa_on_sphere, sphere_demonstrations, unit_vector
 from mg_envs.lie import s2
@@ -137,8 +138,7 @@ class S2VectorFieldEnv(GoalEnv):
     ):
         if start not in STARTS:
             raise ValueError(f"start must be one of {STARTS}, got {start!r}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
+        check_render_mode(render_mode, self.metadata["render_modes"])
         if not (dt > 0 and max_speed > 0 and success_tolerance > 0 and start_noise >= 0):
             raise ValueError("dt, max_speed and success_tolerance must be positive and start_noise >= 0")
         self.goal = unit_vector(goal, "goal")

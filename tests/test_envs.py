@@ -1,6 +1,7 @@
 """Tests every registered `mg/` id: an env joins this suite by being registered."""
 
 import pickle
+import sys
 import warnings
 
 import gymnasium as gym
@@ -115,3 +116,15 @@ def test_non_finite_action_raises_value_error_naming_entries(env_id, bad):
     action[1] = bad
     with pytest.raises(ValueError, match=r"indices \[1\]"):
         env.step(action)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_human_render_without_a_display_raises_instead_of_ending_the_process(env_id, monkeypatch):
+    monkeypatch.setattr(sys, "platform", "linux")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(RuntimeError, match="needs a display"):
+        gym.make(env_id, render_mode="human")
+    with pytest.warns(UserWarning, match="not in the possible render_modes"):  # gym.make's own check
+        with pytest.raises(ValueError, match="render_mode must be one of"):
+            gym.make(env_id, render_mode="ansi")

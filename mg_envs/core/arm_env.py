@@ -25,7 +25,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-from mg_envs.core.rendering import SceneRenderer
+from mg_envs.core.rendering import SceneRenderer, check_render_mode
 from mg_envs.robots import Robot
 
 CONTROL_MODES = ("acceleration", "velocity")
@@ -69,8 +69,7 @@ class ArmEnv(gym.Env):
     ):
         if control not in CONTROL_MODES:
             raise ValueError(f"control must be one of {CONTROL_MODES}, got {control!r}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
+        check_render_mode(render_mode, self.metadata["render_modes"])
         substeps = control_dt / model.opt.timestep
         if substeps < 1 or abs(substeps - round(substeps)) > 1e-9:
             raise ValueError(f"control_dt={control_dt} is not a multiple of the timestep {model.opt.timestep}")

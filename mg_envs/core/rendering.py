@@ -8,10 +8,26 @@ never rendered holds no GL context, and it is dropped when the env is pickled.
 
 from __future__ import annotations
 
+import os
+import sys
+
 import mujoco
 import numpy as np
 
 DEFAULT_CAMERA = {"lookat": (0.35, 0.05, 0.35), "distance": 1.9, "azimuth": 200.0, "elevation": -32.0}
+
+
+def check_render_mode(render_mode: str | None, render_modes: list[str]) -> None:
+    """Reject an unknown render mode, and `human` where no window can open: on Linux without
+    `DISPLAY` or `WAYLAND_DISPLAY` MuJoCo's viewer would end the whole Python process."""
+    if render_mode is not None and render_mode not in render_modes:
+        raise ValueError(f"render_mode must be one of {render_modes}, got {render_mode!r}")
+    headless = sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    if render_mode == "human" and headless:
+        raise RuntimeError(
+            "render_mode='human' needs a display, and neither DISPLAY nor WAYLAND_DISPLAY is set; "
+            "use render_mode='rgb_array' for images on a machine without one"
+        )
 
 
 class SceneRenderer:

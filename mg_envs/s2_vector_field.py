@@ -9,9 +9,9 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from mg_envs.core.arm_env import check_finite_action
+from mg_envs.core.arm_env import validated_action
 from mg_envs.core.goal_env import GoalEnv
-from mg_envs.core.rendering import check_render_mode
+from mg_envs.core.rendering import check_image_size, check_render_mode
 from mg_envs.core.sphere_scene import SphereScene
 from mg_envs.data.lasa import NORTH_POLE, SphereDemonstrations, lasa_on_sphere, sphere_demonstrations, unit_vector
 from mg_envs.lie import s2
@@ -139,6 +139,7 @@ class S2VectorFieldEnv(GoalEnv):
         if start not in STARTS:
             raise ValueError(f"start must be one of {STARTS}, got {start!r}")
         check_render_mode(render_mode, self.metadata["render_modes"])
+        check_image_size(width, height)  # the sphere scene's offscreen buffer grows to fit
         if not (dt > 0 and max_speed > 0 and success_tolerance > 0 and start_noise >= 0):
             raise ValueError("dt, max_speed and success_tolerance must be positive and start_noise >= 0")
         self.goal = unit_vector(goal, "goal")
@@ -193,8 +194,7 @@ class S2VectorFieldEnv(GoalEnv):
         return self._get_obs(), self._get_info()
 
     def step(self, action):
-        action = np.asarray(action, dtype=float).reshape(self.action_space.shape)
-        check_finite_action(action)
+        action = validated_action(action, self.action_space.shape)
         self.x = integrate(self.x, self.max_speed * np.clip(action, -1.0, 1.0), self.dt)
         obs, info = self._get_obs(), self._get_info()
         reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))

@@ -91,6 +91,12 @@ def test_bad_arguments_are_rejected():
         FreeArm(control="torque")
     with pytest.raises(ValueError, match="not a multiple of the timestep"):
         ArmEnv(robot, model, control="acceleration", control_dt=0.003)
+    with pytest.raises(ValueError, match="max_joint_acceleration must be positive"):
+        ArmEnv(robot, model, control="acceleration", control_dt=0.004, max_joint_acceleration=-1.0)
+    with pytest.raises(ValueError, match="at least 1 pixel"):
+        ArmEnv(robot, model, control="acceleration", control_dt=0.004, render_mode="rgb_array", width=0)
+    with pytest.raises(ValueError, match="exceeds the offscreen buffer 1024 x 1024"):
+        ArmEnv(robot, model, control="acceleration", control_dt=0.004, render_mode="rgb_array", width=1920)
     with pytest.raises(ValueError, match="expected qpos"):
         env = FreeArm()
         env.set_state(np.zeros(3), np.zeros(7))

@@ -128,3 +128,12 @@ def test_human_render_without_a_display_raises_instead_of_ending_the_process(env
     with pytest.warns(UserWarning, match="not in the possible render_modes"):  # gym.make's own check
         with pytest.raises(ValueError, match="render_mode must be one of"):
             gym.make(env_id, render_mode="ansi")
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_action_of_the_wrong_size_raises_value_error_naming_the_shape(env_id):
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    expected = env.action_space.shape
+    with pytest.raises(ValueError, match=rf"action must have shape \({expected[0]},\), got \({expected[0] + 1},\)"):
+        env.step(np.zeros(expected[0] + 1, dtype=np.float32))

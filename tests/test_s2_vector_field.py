@@ -121,6 +121,8 @@ def test_bad_arguments_are_rejected():
         S2VectorFieldEnv(render_mode="ansi")
     with pytest.raises(ValueError, match="valid shapes"):
         S2VectorFieldEnv(shape="Circle")
+    with pytest.raises(ValueError, match="at least 1 pixel"):
+        S2VectorFieldEnv(render_mode="rgb_array", height=0)
 
 
 def run_episode(env, policy, seed):

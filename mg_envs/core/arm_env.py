@@ -19,24 +19,31 @@ the next velocity stays within the robot's velocity limits.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 
-from mg_envs.core.rendering import SceneRenderer, check_render_mode
+from mg_envs.core.rendering import SceneRenderer, check_image_size, check_render_mode
 from mg_envs.robots import Robot
 
 CONTROL_MODES = ("acceleration", "velocity")
 DIVERGENCE_VELOCITY_FACTOR = 10.0
 
 
-def check_finite_action(action: np.ndarray) -> None:
-    """Raise ValueError naming the entries of `action` that are NaN or infinite."""
-    bad = np.flatnonzero(~np.isfinite(action))
+def validated_action(action, shape: tuple[int, ...]) -> np.ndarray:
+    """`action` as a float array of `shape`; ValueError for another size, or naming the
+    entries that are NaN or infinite."""
+    array = np.asarray(action, dtype=float)
+    if array.size != math.prod(shape):
+        raise ValueError(f"action must have shape {shape}, got {array.shape}")
+    array = array.reshape(shape)
+    bad = np.flatnonzero(~np.isfinite(array))
     if bad.size:
-        raise ValueError(f"action has non-finite entries at indices {bad.tolist()}: {action[bad].tolist()}")
+        raise ValueError(f"action has non-finite entries at indices {bad.tolist()}: {array.reshape(-1)[bad].tolist()}")
+    return array
 
 
 class ArmEnv(gym.Env):
@@ -70,6 +77,7 @@ class ArmEnv(gym.Env):
         if control not in CONTROL_MODES:
             raise ValueError(f"control must be one of {CONTROL_MODES}, got {control!r}")
         check_render_mode(render_mode, self.metadata["render_modes"])
+        check_image_size(width, height, model.vis.global_.offwidth, model.vis.global_.offheight)
         substeps = control_dt / model.opt.timestep
         if substeps < 1 or abs(substeps - round(substeps)) > 1e-9:
             raise ValueError(f"control_dt={control_dt} is not a multiple of the timestep {model.opt.timestep}")
@@ -80,6 +88,8 @@ class ArmEnv(gym.Env):
         self.control_dt = float(control_dt)
         self.substeps = int(round(substeps))
         self.max_joint_acceleration = np.broadcast_to(np.asarray(max_joint_acceleration, float), (robot.nv,)).copy()
+        if not np.all((self.max_joint_acceleration > 0) & np.isfinite(self.max_joint_acceleration)):
+            raise ValueError(f"max_joint_acceleration must be positive and finite, got {max_joint_acceleration}")
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.control_dt))}
         self._renderer = SceneRenderer(model, width, height, render_mode, camera) if render_mode else None
@@ -251,8 +261,7 @@ class ArmEnv(gym.Env):
         return not state_finite or runaway or bad_acceleration
 
     def step(self, action):
-        action = np.asarray(action, dtype=float).reshape(self.action_space.shape)
-        check_finite_action(action)
+        action = validated_action(action, self.action_space.shape)
         ok = self.do_simulation(np.clip(action, -1.0, 1.0))
         reward, terms = self._get_reward(action)
         info = {**terms, **self.evaluate(), "diverged": not ok}

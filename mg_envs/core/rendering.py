@@ -30,6 +30,14 @@ def check_render_mode(render_mode: str | None, render_modes: list[str]) -> None:
         )
 
 
+def check_image_size(width: int, height: int, max_width: int | None = None, max_height: int | None = None) -> None:
+    """Reject image sizes below one pixel or beyond the model's offscreen buffer."""
+    if int(width) < 1 or int(height) < 1:
+        raise ValueError(f"width and height must be at least 1 pixel, got {width} x {height}")
+    if max_width is not None and (width > max_width or height > max_height):
+        raise ValueError(f"width x height {width} x {height} exceeds the offscreen buffer {max_width} x {max_height}")
+
+
 class SceneRenderer:
     """Renders `model` from a free camera (keys of DEFAULT_CAMERA override its pose)."""
 

@@ -17,7 +17,7 @@ import math
 import gymnasium as gym
 import numpy as np
 
-from mg_envs.core.arm_env import check_finite_action
+from mg_envs.core.arm_env import validated_action
 from mg_policies.cep.optimizer import OptimiserConfig
 from mg_policies.cep.reach import CEPReachController
 from mg_policies.reaching import ReachPolicy, reach_problem
@@ -96,8 +96,7 @@ class CEPAction(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def step(self, action):
         if self.controller is None:
             raise RuntimeError("call reset() before step()")
-        action = np.asarray(action, dtype=float).reshape(self.action_space.shape)
-        check_finite_action(action)
+        action = validated_action(action, self.action_space.shape)
         self.condition(np.clip(action, -1.0, 1.0))
         total, terminated, truncated, info = 0.0, False, False, {}
         for _ in range(self.inner_steps):

@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from mg_envs.core.arm_env import check_finite_action
+from mg_envs.core.arm_env import validated_action
 from mg_envs.lie import s2
 from mg_policies.iflow.policy import FieldPolicy, VelocityFn
 
@@ -83,8 +83,7 @@ class IFlowGoal(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def step(self, action):
         if self._obs is None:
             raise RuntimeError("call reset() before step()")
-        action = np.asarray(action, dtype=float).reshape(self.action_space.shape)
-        check_finite_action(action)
+        action = validated_action(action, self.action_space.shape)
         self.offset_goal = self.goal_for(action, self._obs["desired_goal"])
         total, terminated, truncated, info = 0.0, False, False, {}
         for _ in range(self.inner_steps):

@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
+from training.arguments import parse_list, parse_scenes
 from training.cli import main
-from training.eval_cage import parse_list, parse_scenes
 
 
 def read(path):
@@ -71,6 +71,23 @@ def test_bench_cep_ablation_counts_successes_per_setting(tmp_path):
     assert [(r["particles"], r["steps"], r["episodes"]) for r in rows] == [(2, 1, 2), (20, 1, 2)]
     assert all(0 <= r["success"] + r["collide"] <= 2 for r in rows)
     assert (rows[1]["success"], rows[1]["collide"]) == (2, 0)  # 20 particles pass the obstacle from these starts
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["eval", "cage", "--scenes", "cage_3"], "unknown scenes ['cage_3']"),
+        (["eval", "cage", "--methods", "cep,mpc"], "unknown methods ['mpc']"),
+        (["bench", "cep", "--particles", "0,50"], "--particles must be integers >= 1"),
+        (["bench", "cep", "--steps", "one"], "--steps must be comma-separated integers"),
+        (["eval", "lasa-2d", "--shapes", "Circle"], "unknown shapes ['Circle']"),
+    ],
+)
+def test_bad_arguments_are_usage_errors_not_tracebacks(argv, message, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 2
+    assert capsys.readouterr().err.startswith(f"mg: error: {message}")
 
 
 def test_bad_lists_are_rejected():

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from training.arguments import UsageError
+
 
 def cmd_list(args: argparse.Namespace) -> None:
     from training.registry import mg_env_ids
@@ -34,13 +36,9 @@ def cmd_bench_env(args: argparse.Namespace) -> None:
     report("bench env", rows, meta, args.json)
 
 
-def int_list(text: str) -> list[int]:
-    return [int(item) for item in text.split(",") if item.strip()]
-
-
 def cmd_bench_cep(args: argparse.Namespace) -> None:
+    from training.arguments import parse_scenes, positive_int_list
     from training.bench_cep import ablation, bench_cep, with_threads
-    from training.eval_cage import parse_scenes
     from training.report import report, run_metadata
 
     threads = with_threads(args.threads)
@@ -50,8 +48,8 @@ def cmd_bench_cep(args: argparse.Namespace) -> None:
     )
     rows = bench_cep(
         scenes,
-        int_list(args.particles),
-        int_list(args.steps),
+        positive_int_list(args.particles, "--particles"),
+        positive_int_list(args.steps, "--steps"),
         args.goal,
         args.device,
         args.states,
@@ -64,8 +62,8 @@ def cmd_bench_cep(args: argparse.Namespace) -> None:
 
         table = ablation(
             scenes,
-            int_list(args.particles),
-            int_list(args.steps),
+            positive_int_list(args.particles, "--particles"),
+            positive_int_list(args.steps, "--steps"),
             args.goal,
             args.episodes,
             args.seed,
@@ -77,7 +75,8 @@ def cmd_bench_cep(args: argparse.Namespace) -> None:
 def cmd_eval_cage(args: argparse.Namespace) -> None:
     from pathlib import Path
 
-    from training.eval_cage import POLICIES, evaluate_cage, parse_list, parse_scenes, plot_successes
+    from training.arguments import parse_list, parse_scenes
+    from training.eval_cage import POLICIES, evaluate_cage, plot_successes
     from training.report import report, run_metadata
     from training.runner import runner_kwargs
 
@@ -102,7 +101,7 @@ def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
 
     from mg_envs.data.lasa import LASA_SHAPES, LIEFLOWS_RADIUS, NORTH_POLE, lasa_on_sphere
     from mg_policies.iflow import load_checkpoint
-    from training.eval_cage import parse_list
+    from training.arguments import parse_list
     from training.eval_lasa import (
         MODELS,
         lasa_s2_jobs,
@@ -142,7 +141,7 @@ def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
 
 def cmd_eval_lasa_2d(args: argparse.Namespace) -> None:
     from mg_envs.data.lasa import LASA_SHAPES
-    from training.eval_cage import parse_list
+    from training.arguments import parse_list
     from training.eval_lasa import LasaPlanarJob, run_lasa_2d_job
     from training.report import report, run_metadata
     from training.runner import run_jobs, runner_kwargs
@@ -229,8 +228,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> None:
-    args = build_parser().parse_args(argv)
-    args.run(args)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        args.run(args)
+    except UsageError as error:
+        parser.exit(2, f"{parser.prog}: error: {error}\n")
 
 
 if __name__ == "__main__":

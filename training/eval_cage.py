@@ -11,7 +11,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from mg_envs.reach_scene import BUNDLED_SCENES
 from training.runner import EpisodeJob, episode_seeds, run_episodes, summarise
 
 POLICIES = {
@@ -19,29 +18,6 @@ POLICIES = {
     "rmp": "mg_policies.reaching:rmp",
     "apf": "mg_policies.reaching:apf",
 }
-
-
-def parse_list(text: str, allowed: tuple[str, ...] | None, what: str) -> list[str]:
-    """A comma-separated list; `all` means every allowed value."""
-    items = [item.strip() for item in text.split(",") if item.strip()]
-    if allowed is not None:
-        if items == ["all"]:
-            return list(allowed)
-        unknown = [item for item in items if item not in allowed]
-        if unknown:
-            raise ValueError(f"unknown {what} {unknown}; choose from {list(allowed)} or 'all'")
-    return items
-
-
-def parse_scenes(text: str) -> list[str]:
-    """Bundled scene names, `all`, or paths of scene JSON files."""
-    if text.strip() == "all":
-        return list(BUNDLED_SCENES)
-    scenes = [item.strip() for item in text.split(",") if item.strip()]
-    bad = [s for s in scenes if s not in BUNDLED_SCENES and not (s.endswith(".json") and Path(s).is_file())]
-    if bad:
-        raise ValueError(f"unknown scenes {bad}: give names from {list(BUNDLED_SCENES)}, 'all' or .json files")
-    return scenes
 
 
 def cage_jobs(

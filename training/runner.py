@@ -47,6 +47,8 @@ from typing import Any
 
 from tqdm import tqdm
 
+from training.arguments import positive_int
+
 BACKENDS = ("process", "ray")
 RESULT_KEYS = ("seed", "success", "collision", "diverged", "steps", "time_to_goal_s", "return")
 SUMMARY_KEYS = ("episodes", "success", "collide", "mean_time_to_goal_s")
@@ -336,18 +338,11 @@ def episode_seeds(seed: int, episodes: int) -> list[int]:
     return list(range(seed, seed + episodes))
 
 
-def _positive_int(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
-
-
 def add_runner_arguments(parser: argparse.ArgumentParser, episodes: int = 10, seed: int = 0) -> argparse.ArgumentParser:
     """Add the options every eval subcommand shares; read them back with `runner_kwargs(args)`."""
     group = parser.add_argument_group("episodes")
     group.add_argument(
-        "--episodes", type=_positive_int, default=episodes, help=f"episodes per condition (default {episodes})"
+        "--episodes", type=positive_int, default=episodes, help=f"episodes per condition (default {episodes})"
     )
     _add_job_options(group, seed, f"episode i uses seed + i (default {seed})", "episodes")
     return parser
@@ -362,7 +357,7 @@ def add_job_arguments(parser: argparse.ArgumentParser, seed: int = 0) -> argpars
 
 def _add_job_options(group, seed: int, seed_help: str, unit: str) -> None:
     group.add_argument("--seed", type=int, default=seed, help=seed_help)
-    group.add_argument("--workers", type=_positive_int, default=1, help=f"{unit} run in parallel (default 1)")
+    group.add_argument("--workers", type=positive_int, default=1, help=f"{unit} run in parallel (default 1)")
     group.add_argument(
         "--backend", choices=BACKENDS, default=None, help="process pool or Ray (default process; ray with --address)"
     )

@@ -137,3 +137,15 @@ def test_action_of_the_wrong_size_raises_value_error_naming_the_shape(env_id):
     expected = env.action_space.shape
     with pytest.raises(ValueError, match=rf"action must have shape \({expected[0]},\), got \({expected[0] + 1},\)"):
         env.step(np.zeros(expected[0] + 1, dtype=np.float32))
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_torchrl_gym_env_passes_check_env_specs(env_id):
+    from torchrl.envs import GymEnv
+    from torchrl.envs.utils import check_env_specs
+
+    env = GymEnv(env_id)
+    check_env_specs(env, seed=0)  # raises if the rollout's data leave the specs
+    rollout = env.rollout(5)
+    assert rollout.batch_size == (5,) and rollout["action"].shape == (5, *gym.spec(env_id).make().action_space.shape)
+    env.close()

@@ -149,3 +149,20 @@ def test_torchrl_gym_env_passes_check_env_specs(env_id):
     rollout = env.rollout(5)
     assert rollout.batch_size == (5,) and rollout["action"].shape == (5, *gym.spec(env_id).make().action_space.shape)
     env.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_sb3_her_relabels_goals_with_the_envs_vectorised_reward(env_id, one_torch_thread):
+    """A GoalEnv's compute_reward must serve SB3's HER: batched, with relabelled goals."""
+    from stable_baselines3 import SAC, HerReplayBuffer
+
+    env = gym.make(env_id, max_episode_steps=20)
+    model = SAC("MultiInputPolicy", env, replay_buffer_class=HerReplayBuffer, learning_starts=40, batch_size=32, seed=0)
+    model.learn(60)
+    true_goal = env.reset(seed=0)[0]["desired_goal"]
+    batch = model.replay_buffer.sample(64)
+    achieved = batch.next_observations["achieved_goal"].numpy()
+    desired = batch.observations["desired_goal"].numpy()
+    assert not np.allclose(desired, true_goal)  # some goals were relabelled with achieved ones
+    expected = env.unwrapped.compute_reward(achieved, desired, [{}] * 64)
+    np.testing.assert_allclose(batch.rewards.numpy()[:, 0], expected, rtol=1e-5, atol=1e-6)  # stored as float32

@@ -47,13 +47,9 @@ MANIFOLDS = {
 
 
 @pytest.fixture(autouse=True)
-def one_torch_thread():
-    """Small-tensor work runs many times slower with 2 intra-op threads when the other core is
-    busy (shared 2-core machines); one thread is as fast when it is idle."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
+def iflow_tests_use_one_torch_thread(one_torch_thread):
+    """Every iFlow test runs with one torch thread (`one_torch_thread` in tests/conftest.py)."""
     yield
-    torch.set_num_threads(threads)
 
 
 @pytest.fixture(params=sorted(MANIFOLDS))

@@ -43,13 +43,14 @@ def cmd_bench_cep(args: argparse.Namespace) -> None:
 
     threads = with_threads(args.threads)
     scenes = parse_scenes(args.scenes)
+    particles, steps = positive_int_list(args.particles, "--particles"), positive_int_list(args.steps, "--steps")
     meta = run_metadata(
         args.seed, torch_threads=threads, states_per_scene=args.states, repeats=args.repeats, goal=args.goal
     )
     rows = bench_cep(
         scenes,
-        positive_int_list(args.particles, "--particles"),
-        positive_int_list(args.steps, "--steps"),
+        particles,
+        steps,
         args.goal,
         args.device,
         args.states,
@@ -62,8 +63,8 @@ def cmd_bench_cep(args: argparse.Namespace) -> None:
 
         table = ablation(
             scenes,
-            positive_int_list(args.particles, "--particles"),
-            positive_int_list(args.steps, "--steps"),
+            particles,
+            steps,
             args.goal,
             args.episodes,
             args.seed,

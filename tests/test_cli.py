@@ -136,3 +136,5 @@ def test_eval_lasa_2d_rows(tmp_path):
     (row,) = read(path)
     assert (row["model"], row["training"], row["shape"]) == ("iflow", "velocity", "Line")
     assert row["seds_velocity_error"] > 0 and row["mse"] > 0 and row["dtw"] > 0
+    assert np.load(tmp_path / "lasa2d" / "reproductions" / "Line.npy").shape == (7, 100, 2)  # 7 demos' roll-outs
+    assert (tmp_path / "lasa2d" / "reproductions.png").stat().st_size > 10_000

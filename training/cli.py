@@ -141,17 +141,23 @@ def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
 
 
 def cmd_eval_lasa_2d(args: argparse.Namespace) -> None:
+    from pathlib import Path
+
     from mg_envs.data.lasa import LASA_SHAPES
     from training.arguments import parse_list
-    from training.eval_lasa import LasaPlanarJob, run_lasa_2d_job
+    from training.eval_lasa import LasaPlanarJob, plot_planar_reproductions, run_lasa_2d_job
     from training.report import report, run_metadata
     from training.runner import run_jobs, runner_kwargs
 
     shapes = parse_list(args.shapes, LASA_SHAPES, "shapes")
-    jobs = [LasaPlanarJob(shape, args.seed, args.iterations, args.training) for shape in shapes]
+    out = Path(args.out or (Path(args.json).with_suffix("") if args.json else "runs/lasa_2d"))
+    saved = out / "reproductions"
+    jobs = [LasaPlanarJob(shape, args.seed, args.iterations, args.training, str(saved)) for shape in shapes]
     meta = run_metadata(args.seed, iterations=args.iterations, training=args.training)
     rows = run_jobs(run_lasa_2d_job, jobs, desc="eval lasa-2d", unit="fit", **runner_kwargs(args))
     report("eval lasa-2d", rows, meta, args.json)
+    plot_planar_reproductions(rows, saved, out / "reproductions.png")
+    print(f"wrote {out}/reproductions.png")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -223,6 +229,7 @@ def build_parser() -> argparse.ArgumentParser:
     lasa_2d.add_argument("--shapes", default="all", help="LASA shape names or all (default all 30)")
     lasa_2d.add_argument("--training", choices=("velocity", "density"), default="velocity", help="Alg. 5 or Alg. 4")
     lasa_2d.add_argument("--iterations", type=int, default=600, help="full-batch Adam iterations (default 600)")
+    lasa_2d.add_argument("--out", default=None, help="figure and reproductions (default: the JSON path without .json)")
     add_job_arguments(lasa_2d)
     lasa_2d.set_defaults(run=cmd_eval_lasa_2d)
     return parser

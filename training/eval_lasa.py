@@ -179,6 +179,7 @@ class LasaPlanarJob:
     seed: int
     iterations: int
     training: str = "velocity"
+    reproductions_dir: str | None = None  # where to save the reproductions, for the figure
 
 
 def planar_demonstrations(shape: str, points: int = PLANAR_POINTS) -> tuple[torch.Tensor, torch.Tensor, float]:
@@ -204,6 +205,9 @@ def run_lasa_2d_job(job: LasaPlanarJob) -> dict[str, Any]:
         predicted = model.vector_field(positions.reshape(-1, 2)).numpy()
         paths = model.sample(positions[:, 0], positions.shape[1] - 1, dt).numpy()
     demonstrated = positions.numpy()
+    if job.reproductions_dir is not None:
+        Path(job.reproductions_dir).mkdir(parents=True, exist_ok=True)
+        np.save(Path(job.reproductions_dir) / f"{job.shape}.npy", paths)
     return {
         "model": "iflow",
         "training": job.training,
@@ -313,6 +317,37 @@ def plot_reproductions(fields: dict[str, Any], reproduced: dict[str, np.ndarray]
         axis.set_xlim(-3.3, 3.3)
         axis.set_ylim(-3.3, 3.3)
     figure.suptitle(f"{demos.shape}: demonstrations (black), reproductions (red), goal's tangent plane (rad)")
+    figure.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+
+
+def plot_planar_reproductions(rows: list[dict], reproductions_dir: Path, path: Path) -> None:
+    """One panel per shape of `mg eval lasa-2d`: the demonstrations (black), the iFlow's
+    noise-free reproductions from their starts (red, saved by `run_lasa_2d_job`), the goal
+    (blue) and the SEDS velocity error in the title."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    columns = min(6, len(rows))
+    lines = -(-len(rows) // columns)
+    figure, axes = plt.subplots(lines, columns, figsize=(2.3 * columns, 2.4 * lines), squeeze=False)
+    for axis in axes.flat[len(rows) :]:
+        axis.axis("off")
+    for axis, row in zip(axes.flat, rows):
+        demonstrated = planar_demonstrations(row["shape"])[0].numpy()
+        for demonstration, reproduction in zip(demonstrated, np.load(reproductions_dir / f"{row['shape']}.npy")):
+            axis.plot(demonstration[:, 0], demonstration[:, 1], "k-", lw=1.6)
+            axis.plot(reproduction[:, 0], reproduction[:, 1], "r-", lw=0.9)
+        axis.plot(0, 0, "b*", markersize=7)
+        axis.set_title(f"{row['shape']} ({row['seds_velocity_error']:.2f})", fontsize=9)
+        axis.set_aspect("equal")
+        axis.set_xticks([])
+        axis.set_yticks([])
+    figure.suptitle("planar LASA: demonstrations (black), iFlow reproductions (red), SEDS error in brackets")
     figure.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=100)

@@ -2,6 +2,7 @@
 
 import json
 
+import imageio.v3 as iio
 import numpy as np
 import pytest
 
@@ -81,6 +82,8 @@ def test_bench_cep_ablation_counts_successes_per_setting(tmp_path):
         (["bench", "cep", "--particles", "0,50"], "--particles must be integers >= 1"),
         (["bench", "cep", "--steps", "one"], "--steps must be comma-separated integers"),
         (["eval", "lasa-2d", "--shapes", "Circle"], "unknown shapes ['Circle']"),
+        (["record", "mg/S2VectorField-v0", "--env-kwargs", "{shape"], "--env-kwargs and --policy-kwargs take JSON"),
+        (["record", "mg/S2VectorField-v0", "--policy", "nope:x"], "policy 'nope:x': cannot import module 'nope'"),
     ],
 )
 def test_bad_arguments_are_usage_errors_not_tracebacks(argv, message, capsys):
@@ -88,6 +91,23 @@ def test_bad_arguments_are_usage_errors_not_tracebacks(argv, message, capsys):
         main(argv)
     assert exit_info.value.code == 2
     assert capsys.readouterr().err.startswith(f"mg: error: {message}")
+
+
+def test_record_writes_a_gif_of_every_tenth_step_and_a_strip(tmp_path, capsys):
+    gif = tmp_path / "s2.gif"
+    main(["record", "mg/S2VectorField-v0", "--steps", "30", "--every", "10", "--size", "64", "--out", str(gif)])
+    assert "random in mg/S2VectorField-v0: did not succeed after 30 steps (0.30 s)" in capsys.readouterr().out
+    assert iio.imread(gif, index=None).shape == (4, 64, 64, 3)  # reset state, steps 10, 20, 30
+    assert iio.imread(gif.with_suffix(".png")).shape == (64, 4 * 64, 3)
+
+
+def test_record_runs_cep_with_env_and_policy_arguments(tmp_path, capsys):
+    gif = tmp_path / "cep.gif"
+    env_kwargs, policy_kwargs = '{"scene": "one_obstacle"}', '{"particles": 20}'
+    argv = ["--env-kwargs", env_kwargs, "--policy-kwargs", policy_kwargs, "--steps", "25", "--size", "48"]
+    main(["record", "mg/CageReach-v0", "--policy", "cep", *argv, "--out", str(gif)])
+    assert "cep in mg/CageReach-v0: did not succeed after 25 steps (0.10 s)" in capsys.readouterr().out
+    assert iio.imread(gif, index=None).shape == (4, 48, 48, 3)  # reset state, steps 10, 20, the last (25)
 
 
 def test_bad_lists_are_rejected():

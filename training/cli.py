@@ -27,6 +27,25 @@ def cmd_demo(args: argparse.Namespace) -> None:
     print(f"wrote {args.out}/demo.gif, {args.out}/demo.png, {args.out}/summary.json")
 
 
+def cmd_record(args: argparse.Namespace) -> None:
+    import json
+    from pathlib import Path
+
+    from training.record import record
+
+    try:
+        env_kwargs, policy_kwargs = json.loads(args.env_kwargs), json.loads(args.policy_kwargs)
+    except json.JSONDecodeError as error:
+        raise UsageError(f"--env-kwargs and --policy-kwargs take JSON objects: {error}") from None
+    out = Path(args.out)
+    summary = record(
+        args.env_id, args.policy, out, args.seed, env_kwargs, policy_kwargs, args.steps, args.every, args.size
+    )
+    outcome = "succeeded" if summary["success"] else "did not succeed"
+    print(f"{args.policy} in {args.env_id}: {outcome} after {summary['steps']} steps ({summary['time_s']:.2f} s)")
+    print(f"wrote {out} ({summary['frames']} frames) and {out.with_suffix('.png')}")
+
+
 def cmd_bench_env(args: argparse.Namespace) -> None:
     from training.bench_env import bench_envs
     from training.report import report, run_metadata
@@ -172,6 +191,22 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--out", default="runs/demo", help="output folder (default runs/demo)")
     demo.add_argument("--seed", type=int, default=0)
     demo.set_defaults(run=cmd_demo)
+
+    from training.arguments import positive_int
+
+    rec = commands.add_parser("record", help="render one episode of a policy to a GIF and a PNG strip")
+    rec.add_argument("env_id", help="a registered id, e.g. mg/CageReach-v0 (see mg list)")
+    rec.add_argument(
+        "--policy", default="random", help="cep, rmp, apf, random, hold or a module:function factory (default random)"
+    )
+    rec.add_argument("--env-kwargs", default="{}", help='env arguments as JSON, e.g. \'{"scene": "cage_2"}\'')
+    rec.add_argument("--policy-kwargs", default="{}", help='policy arguments as JSON, e.g. \'{"particles": 500}\'')
+    rec.add_argument("--seed", type=int, default=0)
+    rec.add_argument("--steps", type=positive_int, default=1000, help="most env steps (default 1000)")
+    rec.add_argument("--every", type=positive_int, default=10, help="env steps per GIF frame (default 10)")
+    rec.add_argument("--size", type=positive_int, default=400, help="image width and height (default 400)")
+    rec.add_argument("--out", default="runs/record.gif", help="the GIF (default runs/record.gif); a PNG goes beside")
+    rec.set_defaults(run=cmd_record)
 
     bench = commands.add_parser("bench", help="benchmarks")
     targets = bench.add_subparsers(dest="target", required=True)

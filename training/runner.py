@@ -47,15 +47,16 @@ from typing import Any
 
 from tqdm import tqdm
 
-from training.arguments import positive_int
+from training.arguments import UsageError, positive_int
 
 BACKENDS = ("process", "ray")
 RESULT_KEYS = ("seed", "success", "collision", "diverged", "steps", "time_to_goal_s", "return")
 SUMMARY_KEYS = ("episodes", "success", "collide", "mean_time_to_goal_s")
 
 
-class PolicyPathError(ValueError):
-    """An `EpisodeJob.policy` that does not name an importable callable."""
+class PolicyPathError(UsageError):
+    """An `EpisodeJob.policy` that does not name an importable callable (on the command line,
+    a usage error)."""
 
 
 @dataclass
@@ -110,7 +111,8 @@ def _one_torch_thread() -> Iterator[None]:
         torch.set_num_threads(before)
 
 
-def _control_dt(env) -> float:
+def control_dt_of(env) -> float:
+    """Seconds per env step: the env's `control_dt` or `dt`."""
     unwrapped = env.unwrapped
     dt = getattr(unwrapped, "control_dt", None) or getattr(unwrapped, "dt", None)
     if dt is None:
@@ -130,7 +132,7 @@ def run_episode(job: EpisodeJob) -> dict[str, Any]:
         try:
             if job.max_steps is None and env.spec is not None and env.spec.max_episode_steps is None:
                 raise ValueError(f"{job.env_id} has no registered step limit: give the job a max_steps")
-            dt = _control_dt(env)
+            dt = control_dt_of(env)
             policy = factory(env, job.seed, **job.policy_kwargs)
             obs, info = env.reset(seed=job.seed)
             if callable(getattr(policy, "reset", None)):

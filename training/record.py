@@ -1,0 +1,105 @@
+"""`mg record`: one episode of a policy in a registered env, rendered to a GIF and a PNG strip.
+
+A policy is a factory `factory(env, seed, **kwargs) -> policy(obs) -> action`, named by a short
+name (`cep`, `rmp`, `apf`, `random`, `hold`) or a `module:function` path, as in `mg eval`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import imageio.v3 as iio
+import numpy as np
+from tqdm import tqdm
+
+POLICY_NAMES = {
+    "cep": "mg_policies.reaching:cep",
+    "rmp": "mg_policies.reaching:rmp",
+    "apf": "mg_policies.reaching:apf",
+    "random": "training.scripted:random_actions",
+    "hold": "training.scripted:hold_still",
+}
+
+
+@dataclass
+class Recording:
+    """Frames of one episode (the reset state, every `frame_every` steps, the last step),
+    its length, its last `info` and the time spent in the policy."""
+
+    frames: list[np.ndarray] = field(default_factory=list)
+    steps: int = 0
+    info: dict[str, Any] = field(default_factory=dict)
+    policy_seconds: float = 0.0
+
+
+def record_episode(
+    env: gym.Env, policy, obs, max_steps: int, frame_every: int, stop_on_success: bool = True, desc: str = "record"
+) -> Recording:
+    """Run `policy` from the reset observation `obs` until the episode ends, it succeeds (with
+    `stop_on_success`) or `max_steps`, rendering every `frame_every` steps."""
+    recording = Recording(frames=[env.render()])
+    for step in tqdm(range(1, max_steps + 1), desc=desc, unit="step"):
+        start = time.perf_counter()
+        action = policy(obs)
+        recording.policy_seconds += time.perf_counter() - start
+        obs, _, terminated, truncated, recording.info = env.step(action)
+        recording.steps = step
+        if step % frame_every == 0:
+            recording.frames.append(env.render())
+        if terminated or truncated or (stop_on_success and recording.info.get("success")):
+            break
+    if recording.steps % frame_every:  # the last step's frame, unless it was just taken
+        recording.frames.append(env.render())
+    return recording
+
+
+def write_gif(frames: list[np.ndarray], path: Path, seconds_per_frame: float) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    iio.imwrite(path, np.stack(frames), duration=1000 * seconds_per_frame, loop=0)
+
+
+def write_strip(frames: list[np.ndarray], path: Path, count: int = 4) -> None:
+    """`count` frames evenly spread over the episode, side by side."""
+    picks = np.linspace(0, len(frames) - 1, count).round().astype(int)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    iio.imwrite(path, np.concatenate([frames[i] for i in picks], axis=1))
+
+
+def record(
+    env_id: str,
+    policy: str,
+    out: Path,
+    seed: int = 0,
+    env_kwargs: dict | None = None,
+    policy_kwargs: dict | None = None,
+    max_steps: int = 1000,
+    frame_every: int = 10,
+    size: int = 400,
+) -> dict[str, Any]:
+    """Record one episode to `out` (a .gif) and a four-frame strip beside it (.png); returns a summary."""
+    import mg_envs  # noqa: F401  (registers the mg/ ids)
+    from training.runner import control_dt_of, resolve_policy
+
+    factory = resolve_policy(POLICY_NAMES.get(policy, policy))
+    env = gym.make(env_id, render_mode="rgb_array", width=size, height=size, **(env_kwargs or {}))
+    try:
+        obs, _ = env.reset(seed=seed)
+        recording = record_episode(env, factory(env, seed, **(policy_kwargs or {})), obs, max_steps, frame_every)
+        dt = control_dt_of(env)
+    finally:
+        env.close()
+    write_gif(recording.frames, out, frame_every * dt)
+    write_strip(recording.frames, out.with_suffix(".png"))
+    return {
+        "env": env_id,
+        "policy": policy,
+        "seed": seed,
+        "steps": recording.steps,
+        "time_s": recording.steps * dt,
+        "success": bool(recording.info.get("success")),
+        "frames": len(recording.frames),
+    }

@@ -220,6 +220,17 @@ def run_lasa_2d_job(job: LasaPlanarJob) -> dict[str, Any]:
 
 
 # --- figures -------------------------------------------------------------------------------------
+def save_figure(figure, title: str, path: Path, dpi: int) -> None:
+    """Title, lay out and write `figure` to `path` (its folder created), then free it."""
+    import matplotlib.pyplot as plt
+
+    figure.suptitle(title)
+    figure.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=dpi)
+    plt.close(figure)
+
+
 def plot_metric_bars(rows: list[dict], path: Path) -> None:
     """Fig. 3.8-style: per model, the median over shapes of MSE, area and instability, with the
     interquartile range as error bars and every shape as a dot (a few shapes dominate means)."""
@@ -246,11 +257,7 @@ def plot_metric_bars(rows: list[dict], path: Path) -> None:
         axis.set_title(label)
         axis.grid(axis="y", alpha=0.3)
     shapes = len({row["shape"] for row in rows})
-    figure.suptitle(f"LASA on S², {shapes} shapes: median and interquartile range (dots: shapes)")
-    figure.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=120)
-    plt.close(figure)
+    save_figure(figure, f"LASA on S², {shapes} shapes: median and interquartile range (dots: shapes)", path, dpi=120)
 
 
 def plot_antipode_fields(fields: dict[str, Any], goal: torch.Tensor, path: Path, radius: float = 0.6) -> None:
@@ -281,11 +288,7 @@ def plot_antipode_fields(fields: dict[str, Any], goal: torch.Tensor, path: Path,
         axis.set_aspect("equal")
         axis.set_xticks([])
         axis.set_yticks([])
-    figure.suptitle("fields around the antipode of the goal (x: the antipode)")
-    figure.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=120)
-    plt.close(figure)
+    save_figure(figure, "fields around the antipode of the goal (x: the antipode)", path, dpi=120)
 
 
 def plot_reproductions(fields: dict[str, Any], reproduced: dict[str, np.ndarray], demos, path: Path) -> None:
@@ -316,11 +319,9 @@ def plot_reproductions(fields: dict[str, Any], reproduced: dict[str, np.ndarray]
         axis.set_aspect("equal")
         axis.set_xlim(-3.3, 3.3)
         axis.set_ylim(-3.3, 3.3)
-    figure.suptitle(f"{demos.shape}: demonstrations (black), reproductions (red), goal's tangent plane (rad)")
-    figure.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=100)
-    plt.close(figure)
+    save_figure(
+        figure, f"{demos.shape}: demonstrations (black), reproductions (red), goal's tangent plane (rad)", path, dpi=100
+    )
 
 
 def plot_planar_reproductions(rows: list[dict], reproductions_dir: Path, path: Path) -> None:
@@ -347,11 +348,9 @@ def plot_planar_reproductions(rows: list[dict], reproductions_dir: Path, path: P
         axis.set_aspect("equal")
         axis.set_xticks([])
         axis.set_yticks([])
-    figure.suptitle("planar LASA: demonstrations (black), iFlow reproductions (red), SEDS error in brackets")
-    figure.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=100)
-    plt.close(figure)
+    save_figure(
+        figure, "planar LASA: demonstrations (black), iFlow reproductions (red), SEDS error in brackets", path, dpi=100
+    )
 
 
 def summary_rows(rows: list[dict]) -> list[dict]:

@@ -16,13 +16,9 @@ import imageio.v3 as iio
 import numpy as np
 from tqdm import tqdm
 
-POLICY_NAMES = {
-    "cep": "mg_policies.reaching:cep",
-    "rmp": "mg_policies.reaching:rmp",
-    "apf": "mg_policies.reaching:apf",
-    "random": "training.scripted:random_actions",
-    "hold": "training.scripted:hold_still",
-}
+from training.eval_cage import POLICIES
+
+POLICY_NAMES = {**POLICIES, "random": "training.scripted:random_actions", "hold": "training.scripted:hold_still"}
 
 
 @dataclass

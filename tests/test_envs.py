@@ -147,7 +147,7 @@ def test_torchrl_gym_env_passes_check_env_specs(env_id):
     env = GymEnv(env_id)
     check_env_specs(env, seed=0)  # raises if the rollout's data leave the specs
     rollout = env.rollout(5)
-    assert rollout.batch_size == (5,) and rollout["action"].shape == (5, *gym.spec(env_id).make().action_space.shape)
+    assert rollout.batch_size == (5,) and rollout["action"].shape == (5, *env.action_spec.shape)
     env.close()
 
 

@@ -17,7 +17,7 @@ register(
 
 register(
     id="mg/S2VectorField-v0",
-    entry_point="mg_envs.s2_vector_field:S2VectorFieldEnv",
+    entry_point="mg_envs.s2_field:S2VectorFieldEnv",
     max_episode_steps=1000,  # 10 s at dt 0.01: four times the 2.5 s of the LASA demonstrations
     kwargs={"shape": "NShape", "goal": [0.0, 0.0, 1.0], "start": "demo"},
 )

@@ -1,7 +1,7 @@
 """Robot models: one MJCF file per robot, loaded once into MuJoCo and into pinocchio.
 
 MuJoCo simulates the robot; pinocchio (`pin.buildModelFromMJCF`) gives the kinematics the
-controllers use. Both read the same MJCF, and `tests/test_robots.py` keeps them equal.
+controllers use. Both read the same MJCF, and `tests/mg_envs/test_robots.py` keeps them equal.
 
 Conventions
 - Configurations `q` are numpy arrays of the robot's joint positions, in MJCF joint order.

@@ -25,7 +25,7 @@ def test_readme_examples_run_in_order_and_reach_their_goals(tmp_path, monkeypatc
         with contextlib.redirect_stdout(out):
             exec(compile(block, str(README), "exec"), namespace)
         printed[block] = out.getvalue().split()
-    cep_episode = next(b for b in blocks if "cep(env" in b)
+    cep_episode = next(b for b in blocks if "cep_policy(env" in b)
     s2_policy = next(b for b in blocks if "FieldPolicy(" in b)
     assert printed[cep_episode] == ["True", "False"]  # success, collision
     assert printed[s2_policy] == ["True"]

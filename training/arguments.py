@@ -7,6 +7,8 @@ exit status 2) rather than a traceback.
 from __future__ import annotations
 
 import argparse
+import json
+import math
 from pathlib import Path
 
 
@@ -20,6 +22,71 @@ def positive_int(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
     return value
+
+
+def seed_int(text: str) -> int:
+    """An argparse type: a seed, an integer >= 0 (numpy and gymnasium reject negative seeds)."""
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """An argparse type: a finite number > 0."""
+    value = float(text)
+    if not 0 < value < math.inf:
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
+
+
+def torch_device(text: str) -> str:
+    """An argparse type: a torch device that exists on this machine (cpu, cuda, cuda:1, mps)."""
+    import torch
+
+    try:
+        device = torch.device(text)
+    except RuntimeError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a torch device (e.g. cpu, cuda, cuda:0)") from None
+    available = {"cpu": True, "cuda": torch.cuda.is_available(), "mps": torch.backends.mps.is_available()}
+    if not available.get(device.type, False):
+        raise argparse.ArgumentTypeError(f"{text!r}: no {device.type} device on this machine")
+    if device.type == "cuda" and device.index is not None and device.index >= torch.cuda.device_count():
+        raise argparse.ArgumentTypeError(f"{text!r}: this machine has {torch.cuda.device_count()} CUDA device(s)")
+    return text
+
+
+def json_object(text: str, what: str) -> dict:
+    """A JSON object given on the command line, e.g. `--env-kwargs '{"scene": "cage_2"}'`."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise UsageError(f"{what} takes a JSON object: {error}") from None
+    if not isinstance(value, dict):
+        raise UsageError(f"{what} takes a JSON object like '{{\"key\": 1}}', got {text!r}")
+    return value
+
+
+def registered_env_ids(env_ids: list[str]) -> list[str]:
+    """`env_ids`, each a registered `mg/` id."""
+    from training.registry import mg_env_ids
+
+    known = mg_env_ids()
+    unknown = [env_id for env_id in env_ids if env_id not in known]
+    if unknown:
+        raise UsageError(f"unknown env ids {unknown}; the registered ids: {known} (see mg list)")
+    return env_ids
+
+
+def make_env(env_id: str, **kwargs):
+    """`gymnasium.make(env_id, **kwargs)`; an unknown id or arguments the env rejects are usage errors."""
+    import gymnasium as gym
+
+    registered_env_ids([env_id])
+    try:
+        return gym.make(env_id, **kwargs)
+    except (TypeError, ValueError) as error:
+        raise UsageError(f"cannot make {env_id} with {kwargs}: {error}") from None
 
 
 def positive_int_list(text: str, what: str) -> list[int]:
@@ -47,7 +114,7 @@ def parse_list(text: str, allowed: tuple[str, ...] | None, what: str) -> list[st
 
 def parse_scenes(text: str) -> list[str]:
     """Bundled scene names, `all`, or paths of scene JSON files."""
-    from mg_envs.reach_scene import BUNDLED_SCENES  # imported on use: `mg list` stays quick
+    from mg_envs.cage_reach.scenes import BUNDLED_SCENES  # imported on use: `mg list` stays quick
 
     if text.strip() == "all":
         return list(BUNDLED_SCENES)

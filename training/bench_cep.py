@@ -24,10 +24,12 @@ import torch
 from tqdm import tqdm
 
 import mg_envs  # noqa: F401
-from mg_policies import reaching
+from mg_policies.arm.reach import reach_problem
+from mg_policies.baselines import apf_policy, rmp_policy
 from mg_policies.cep.optimizer import OptimiserConfig
-from mg_policies.cep.reach import CEPReachController
+from mg_policies.cep.reach import CEPReachController, cep_policy
 
+BASELINES = {"rmp": rmp_policy, "apf": apf_policy}
 WARMUP = 20
 BLOCK = 50  # states a controller runs before the next one takes its turn
 
@@ -37,7 +39,7 @@ def record_states(scene: str, goal: str, count: int, seed: int) -> list[tuple[np
     env = gym.make("mg/CageReach-v0", scene=scene, goal=goal)
     states, episode = [], seed
     obs, _ = env.reset(seed=episode)
-    policy = reaching.cep(env, seed=episode)
+    policy = cep_policy(env, seed=episode)
     while len(states) < count:
         arm = env.unwrapped
         states.append((arm.q, arm.qdot))
@@ -45,7 +47,7 @@ def record_states(scene: str, goal: str, count: int, seed: int) -> list[tuple[np
         if terminated or truncated or info["success"]:
             episode += 1
             obs, _ = env.reset(seed=episode)
-            policy = reaching.cep(env, seed=episode)
+            policy = cep_policy(env, seed=episode)
     env.close()
     return states
 
@@ -84,12 +86,12 @@ def bench_cep(
     for scene in scenes:
         states = record_states(scene, goal, states_per_scene, seed)
         env = gym.make("mg/CageReach-v0", scene=scene, goal=goal)
-        problem = reaching.reach_problem(env)
+        problem = reach_problem(env)
         settings = list(product(particles, steps))
         controllers = [
             CEPReachController(problem, optimiser=OptimiserConfig(particles=n, steps=i), device=device, seed=seed)
             for n, i in settings
-        ] + [getattr(reaching, name)(env, seed).controller for name in baselines]
+        ] + [BASELINES[name](env, seed).controller for name in baselines]
         timings = time_controllers(controllers, states, repeats, desc=f"bench cep {scene}")
         labels = [("cep", n, i, device) for n, i in settings] + [(name, None, None, "cpu") for name in baselines]
         for (method, count, iterations, where), timing in zip(labels, timings):

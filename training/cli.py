@@ -3,8 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
-from training.arguments import UsageError
+from training.arguments import UsageError, positive_float, positive_int, seed_int, torch_device
+
+
+class CommandParser(argparse.ArgumentParser):
+    """Every usage error reads `mg: error: ...` (exit 2), the subcommand named in the message."""
+
+    def error(self, message: str):
+        self.print_usage(sys.stderr)
+        command = self.prog.partition(" ")[2]
+        self.exit(2, f"mg: error: {command + ': ' if command else ''}{message}\n")
 
 
 def cmd_list(args: argparse.Namespace) -> None:
@@ -28,15 +38,13 @@ def cmd_demo(args: argparse.Namespace) -> None:
 
 
 def cmd_record(args: argparse.Namespace) -> None:
-    import json
     from pathlib import Path
 
+    from training.arguments import json_object
     from training.record import record
 
-    try:
-        env_kwargs, policy_kwargs = json.loads(args.env_kwargs), json.loads(args.policy_kwargs)
-    except json.JSONDecodeError as error:
-        raise UsageError(f"--env-kwargs and --policy-kwargs take JSON objects: {error}") from None
+    env_kwargs = json_object(args.env_kwargs, "--env-kwargs")
+    policy_kwargs = json_object(args.policy_kwargs, "--policy-kwargs")
     out = Path(args.out)
     summary = record(
         args.env_id, args.policy, out, args.seed, env_kwargs, policy_kwargs, args.steps, args.every, args.size
@@ -47,9 +55,12 @@ def cmd_record(args: argparse.Namespace) -> None:
 
 
 def cmd_bench_env(args: argparse.Namespace) -> None:
+    from training.arguments import registered_env_ids
     from training.bench_env import bench_envs
     from training.report import report, run_metadata
 
+    if args.envs is not None:
+        registered_env_ids(args.envs)
     meta = run_metadata(args.seed, steps=args.steps)  # the revision that runs, taken before the run
     rows = bench_envs(steps=args.steps, seed=args.seed, env_ids=args.envs)
     report("bench env", rows, meta, args.json)
@@ -119,7 +130,7 @@ def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
     import numpy as np
     import torch
 
-    from mg_envs.data.lasa import LASA_SHAPES, LIEFLOWS_RADIUS, NORTH_POLE, lasa_on_sphere
+    from mg_envs.s2_field.lasa import LASA_SHAPES, LIEFLOWS_RADIUS, NORTH_POLE, lasa_on_sphere
     from mg_policies.iflow import load_checkpoint
     from training.arguments import parse_list
     from training.eval_lasa import (
@@ -162,7 +173,7 @@ def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
 def cmd_eval_lasa_2d(args: argparse.Namespace) -> None:
     from pathlib import Path
 
-    from mg_envs.data.lasa import LASA_SHAPES
+    from mg_envs.s2_field.lasa import LASA_SHAPES
     from training.arguments import parse_list
     from training.eval_lasa import LasaPlanarJob, plot_planar_reproductions, run_lasa_2d_job
     from training.report import report, run_metadata
@@ -179,8 +190,18 @@ def cmd_eval_lasa_2d(args: argparse.Namespace) -> None:
     print(f"wrote {out}/reproductions.png")
 
 
+def lasa_radius(text: str) -> float:
+    """An argparse type: a radius in (0, pi) rad, inside the first cover of S²'s chart."""
+    import math
+
+    radius = positive_float(text)
+    if radius >= math.pi:
+        raise argparse.ArgumentTypeError(f"must be below pi (the first cover), got {text}")
+    return radius
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = CommandParser(
         prog="mg", description="mg: robot motion-generation environments and structured policies"
     )
     commands = parser.add_subparsers(dest="command", required=True)
@@ -189,10 +210,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     demo = commands.add_parser("demo", help="run the main demo and write its outputs")
     demo.add_argument("--out", default="runs/demo", help="output folder (default runs/demo)")
-    demo.add_argument("--seed", type=int, default=0)
+    demo.add_argument("--seed", type=seed_int, default=0)
     demo.set_defaults(run=cmd_demo)
-
-    from training.arguments import positive_int
 
     rec = commands.add_parser("record", help="render one episode of a policy to a GIF and a PNG strip")
     rec.add_argument("env_id", help="a registered id, e.g. mg/CageReach-v0 (see mg list)")
@@ -201,7 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rec.add_argument("--env-kwargs", default="{}", help='env arguments as JSON, e.g. \'{"scene": "cage_2"}\'')
     rec.add_argument("--policy-kwargs", default="{}", help='policy arguments as JSON, e.g. \'{"particles": 500}\'')
-    rec.add_argument("--seed", type=int, default=0)
+    rec.add_argument("--seed", type=seed_int, default=0)
     rec.add_argument("--steps", type=positive_int, default=1000, help="most env steps (default 1000)")
     rec.add_argument("--every", type=positive_int, default=10, help="env steps per GIF frame (default 10)")
     rec.add_argument("--size", type=positive_int, default=400, help="image width and height (default 400)")
@@ -211,8 +230,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench = commands.add_parser("bench", help="benchmarks")
     targets = bench.add_subparsers(dest="target", required=True)
     env = targets.add_parser("env", help="env steps/s with random actions vs raw mj_step/s of the same model")
-    env.add_argument("--steps", type=int, default=2000, help="env steps per env (default 2000)")
-    env.add_argument("--seed", type=int, default=0)
+    env.add_argument("--steps", type=positive_int, default=2000, help="env steps per env (default 2000)")
+    env.add_argument("--seed", type=seed_int, default=0)
     env.add_argument("--envs", nargs="*", default=None, help="ids to bench (default: every mg/ id)")
     env.add_argument("--json", default=None, metavar="PATH", help="write the result document here")
     env.set_defaults(run=cmd_bench_env)
@@ -224,10 +243,12 @@ def build_parser() -> argparse.ArgumentParser:
     cep.add_argument("--particles", default="2,5,10,20,50,100,500,1000,5000")
     cep.add_argument("--steps", default="1,2,3,4,5", help="optimisation steps (default 1,...,5)")
     cep.add_argument("--goal", choices=("position", "pose"), default="position")
-    cep.add_argument("--device", default="cpu", help="torch device of the CEP particles (cpu, cuda)")
-    cep.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
-    cep.add_argument("--states", type=int, default=500, help="recorded states per scene (default 500)")
-    cep.add_argument("--repeats", type=int, default=3, help="passes over the states (default 3)")
+    cep.add_argument(
+        "--device", type=torch_device, default="cpu", help="torch device of the CEP particles (cpu, cuda)"
+    )
+    cep.add_argument("--threads", type=positive_int, default=1, help="torch CPU threads (default 1)")
+    cep.add_argument("--states", type=positive_int, default=500, help="recorded states per scene (default 500)")
+    cep.add_argument("--repeats", type=positive_int, default=3, help="passes over the states (default 3)")
     cep.add_argument("--ablation", action="store_true", help="also the particles x steps success table (Table 4.6)")
     add_runner_arguments(cep, episodes=10)
     cep.set_defaults(run=cmd_bench_cep)
@@ -238,10 +259,10 @@ def build_parser() -> argparse.ArgumentParser:
     cage.add_argument("--methods", default="cep,rmp,apf", help="comma-separated: cep, rmp, apf (default all three)")
     cage.add_argument("--scenes", default="all", help="scene names, 'all' or JSON paths (default all)")
     cage.add_argument("--goal", choices=("position", "pose"), default="position")
-    cage.add_argument("--particles", type=int, default=50, help="CEP particles (default 50)")
-    cage.add_argument("--steps", type=int, default=1, help="CEP optimisation steps (default 1)")
+    cage.add_argument("--particles", type=positive_int, default=50, help="CEP particles (default 50)")
+    cage.add_argument("--steps", type=positive_int, default=1, help="CEP optimisation steps (default 1)")
     cage.add_argument("--optimizer", choices=("cem", "rwr"), default="cem")
-    cage.add_argument("--device", default="cpu", help="torch device of the CEP particles")
+    cage.add_argument("--device", type=torch_device, default="cpu", help="torch device of the CEP particles")
     add_runner_arguments(cage, episodes=100)
     cage.set_defaults(run=cmd_eval_cage)
 
@@ -249,12 +270,14 @@ def build_parser() -> argparse.ArgumentParser:
     lasa_s2.add_argument("--models", default="bounded,coupling,kernel", help="bounded, coupling, kernel, mlp or all")
     lasa_s2.add_argument("--shapes", default="all", help="LASA shape names or all (default all 30)")
     # 3000: the time-dependent bounded flow still improves markedly from 1000 to 3000
-    lasa_s2.add_argument("--iterations", type=int, default=3000, help="training iterations per fit (default 3000)")
+    lasa_s2.add_argument(
+        "--iterations", type=positive_int, default=3000, help="training iterations per fit (default 3000)"
+    )
     lasa_s2.add_argument(
         "--radius",
-        type=float,
+        type=lasa_radius,
         default=None,
-        help="distance (rad) of the demonstrations' farthest point from the goal (default pi - 0.1, as LieFlows)",
+        help="distance (rad, < pi) of the farthest demonstration point from the goal (default pi - 0.1, as LieFlows)",
     )
     lasa_s2.add_argument("--out", default=None, help="figures and checkpoints (default: the JSON path without .json)")
     add_job_arguments(lasa_s2)
@@ -263,7 +286,9 @@ def build_parser() -> argparse.ArgumentParser:
     lasa_2d = experiments.add_parser("lasa-2d", help="the Euclidean iFlow on planar LASA, SEDS velocity error")
     lasa_2d.add_argument("--shapes", default="all", help="LASA shape names or all (default all 30)")
     lasa_2d.add_argument("--training", choices=("velocity", "density"), default="velocity", help="Alg. 5 or Alg. 4")
-    lasa_2d.add_argument("--iterations", type=int, default=600, help="full-batch Adam iterations (default 600)")
+    lasa_2d.add_argument(
+        "--iterations", type=positive_int, default=600, help="full-batch Adam iterations (default 600)"
+    )
     lasa_2d.add_argument("--out", default=None, help="figure and reproductions (default: the JSON path without .json)")
     add_job_arguments(lasa_2d)
     lasa_2d.set_defaults(run=cmd_eval_lasa_2d)

@@ -13,7 +13,7 @@ from pathlib import Path
 import gymnasium as gym
 
 import mg_envs  # noqa: F401
-from mg_policies.reaching import cep
+from mg_policies.cep.reach import cep_policy
 from training.record import record_episode, write_gif, write_strip
 
 SCENE = "cage_1"
@@ -24,7 +24,7 @@ def run_demo(out: str = "runs/demo", seed: int = 0, max_steps: int = 7500) -> di
     out_dir = Path(out)
     env = gym.make("mg/CageReach-v0", scene=SCENE, render_mode="rgb_array", width=400, height=400)
     obs, _ = env.reset(seed=seed)
-    policy = cep(env, seed=seed, particles=50, steps=1)
+    policy = cep_policy(env, seed=seed, particles=50, steps=1)
     recording = record_episode(env, policy, obs, max_steps, FRAME_EVERY, desc="demo")
     control_dt = env.unwrapped.control_dt
     env.close()

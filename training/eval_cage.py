@@ -11,13 +11,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from training.policies import ENV_POLICIES
 from training.runner import EpisodeJob, episode_seeds, run_episodes, summarise
 
-POLICIES = {
-    "cep": "mg_policies.reaching:cep",
-    "rmp": "mg_policies.reaching:rmp",
-    "apf": "mg_policies.reaching:apf",
-}
+ENV_ID = "mg/CageReach-v0"
+POLICIES = ENV_POLICIES[ENV_ID]
 
 
 def cage_jobs(
@@ -25,7 +23,7 @@ def cage_jobs(
 ) -> list[EpisodeJob]:
     return [
         EpisodeJob(
-            env_id="mg/CageReach-v0",
+            env_id=ENV_ID,
             env_kwargs={"scene": scene, "goal": goal},
             policy=POLICIES[method],
             policy_kwargs=cep_options if method == "cep" else {},

@@ -3,7 +3,7 @@
 `lasa-s2`: stable vector fields on S² (thesis Sec. 3.4.1, Fig. 3.8-3.9).
 
 For every shape and model a field is fitted by behavioural cloning (`mg_policies.iflow.fit`) to
-the shape's demonstrations on S² (`mg_envs.data.lasa.lasa_on_sphere`: 3 demonstrations of 250
+the shape's demonstrations on S² (`mg_envs.s2_field.lasa.lasa_on_sphere`: 3 demonstrations of 250
 points, the farthest `radius` rad from the goal at the north pole, dt 0.01 s), then
 - reproduces each demonstration from its first point for its duration (`rollout_s2`), compared
   in the goal's tangent coordinates (rad): `mse`, `area` (swept area), `dtw`, means over the
@@ -43,8 +43,8 @@ from typing import Any
 import numpy as np
 import torch
 
-from mg_envs.data.lasa import LIEFLOWS_RADIUS, lasa_on_sphere, load_lasa
 from mg_envs.lie import s2
+from mg_envs.s2_field.lasa import LIEFLOWS_RADIUS, lasa_on_sphere, load_lasa
 from mg_policies.iflow import (
     BoundedFlow,
     CouplingFlow,

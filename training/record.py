@@ -1,7 +1,8 @@
 """`mg record`: one episode of a policy in a registered env, rendered to a GIF and a PNG strip.
 
-A policy is a factory `factory(env, seed, **kwargs) -> policy(obs) -> action`, named by a short
-name (`cep`, `rmp`, `apf`, `random`, `hold`) or a `module:function` path, as in `mg eval`.
+A policy is a factory `factory(env, seed, **kwargs) -> policy(obs) -> action`, named by one of
+the env's short names (`training.policies`: `cep`, `rmp`, `apf` for CageReach, `field` for
+S2VectorField, `random` and `hold` for every env) or a `module:function` path, as in `mg eval`.
 """
 
 from __future__ import annotations
@@ -16,9 +17,8 @@ import imageio.v3 as iio
 import numpy as np
 from tqdm import tqdm
 
-from training.eval_cage import POLICIES
-
-POLICY_NAMES = {**POLICIES, "random": "training.scripted:random_actions", "hold": "training.scripted:hold_still"}
+from training.arguments import UsageError, make_env
+from training.policies import policy_path
 
 
 @dataclass
@@ -76,15 +76,21 @@ def record(
     frame_every: int = 10,
     size: int = 400,
 ) -> dict[str, Any]:
-    """Record one episode to `out` (a .gif) and a four-frame strip beside it (.png); returns a summary."""
-    import mg_envs  # noqa: F401  (registers the mg/ ids)
+    """Record one episode to `out` (a .gif) and a four-frame strip beside it (.png); returns a
+    summary. Every argument is checked before the episode runs (`UsageError`)."""
     from training.runner import control_dt_of, resolve_policy
 
-    factory = resolve_policy(POLICY_NAMES.get(policy, policy))
-    env = gym.make(env_id, render_mode="rgb_array", width=size, height=size, **(env_kwargs or {}))
+    if out.suffix.lower() != ".gif":
+        raise UsageError(f"--out must name a .gif file (the PNG strip goes beside it), got {str(out)!r}")
+    factory = resolve_policy(policy_path(env_id, policy))
+    env = make_env(env_id, render_mode="rgb_array", width=size, height=size, **(env_kwargs or {}))
     try:
+        try:
+            controller = factory(env, seed, **(policy_kwargs or {}))
+        except (TypeError, ValueError) as error:
+            raise UsageError(f"policy {policy!r} with {policy_kwargs or {}}: {error}") from None
         obs, _ = env.reset(seed=seed)
-        recording = record_episode(env, factory(env, seed, **(policy_kwargs or {})), obs, max_steps, frame_every)
+        recording = record_episode(env, controller, obs, max_steps, frame_every)
         dt = control_dt_of(env)
     finally:
         env.close()

@@ -21,9 +21,10 @@ of `__main__`. `training.scripted` has baselines (`hold_still`, `random_actions`
 
 Result row
 ----------
-`{**job.tags, "seed", "success", "collision", "diverged", "steps", "time_to_goal_s", "return"}`:
-`success`, `collision`, `diverged` are whether `info[...]` was ever true (at reset or after a
-step); `steps` the env steps taken; `time_to_goal_s` the sim time (steps x `control_dt`) of the
+`{**job.tags, "seed", "success", *env.failure_flags, "steps", "time_to_goal_s", "return"}`:
+`success` and each of the env's failure flags (its `failure_flags` attribute, e.g. CageReach's
+`collision` and `diverged`; none for an env without it) are whether `info[...]` was ever true
+(at reset or after a step); `steps` the env steps taken; `time_to_goal_s` the sim time (steps x `control_dt`) of the
 first success, 0.0 if already at the goal at reset, None if never; `return` the sum of rewards.
 An episode ends at termination, truncation (the env's registered time limit), `max_steps`, or,
 with `stop_on_success`, the first success.
@@ -47,10 +48,10 @@ from typing import Any
 
 from tqdm import tqdm
 
-from training.arguments import UsageError, positive_int
+from training.arguments import UsageError, positive_int, seed_int
 
 BACKENDS = ("process", "ray")
-RESULT_KEYS = ("seed", "success", "collision", "diverged", "steps", "time_to_goal_s", "return")
+RESULT_KEYS = ("seed", "success", "steps", "time_to_goal_s", "return")
 SUMMARY_KEYS = ("episodes", "success", "collide", "mean_time_to_goal_s")
 
 
@@ -120,6 +121,16 @@ def control_dt_of(env) -> float:
     return float(dt)
 
 
+def failure_flags(env, job: EpisodeJob) -> tuple[str, ...]:
+    """The `info` keys that flag the env's failures (its `failure_flags`), checked against the
+    job's tags and the other result columns."""
+    flags = tuple(getattr(env.unwrapped, "failure_flags", ()))
+    clash = sorted(set(flags) & (set(job.tags) | set(RESULT_KEYS)))
+    if clash:
+        raise ValueError(f"{job.env_id}: failure flags {clash} clash with the job's tags or the result columns")
+    return flags
+
+
 def run_episode(job: EpisodeJob) -> dict[str, Any]:
     """Run one episode of `job` in this process and return its result row."""
     import gymnasium as gym
@@ -133,11 +144,13 @@ def run_episode(job: EpisodeJob) -> dict[str, Any]:
             if job.max_steps is None and env.spec is not None and env.spec.max_episode_steps is None:
                 raise ValueError(f"{job.env_id} has no registered step limit: give the job a max_steps")
             dt = control_dt_of(env)
+            flags = failure_flags(env, job)
             policy = factory(env, job.seed, **job.policy_kwargs)
             obs, info = env.reset(seed=job.seed)
             if callable(getattr(policy, "reset", None)):
                 policy.reset()
-            success, collision, diverged = bool(info.get("success")), bool(info.get("collision")), False
+            success = bool(info.get("success"))
+            failed = {flag: bool(info.get(flag)) for flag in flags}
             time_to_goal = 0.0 if success else None
             steps, total = 0, 0.0
             limit = math.inf if job.max_steps is None else job.max_steps
@@ -145,8 +158,8 @@ def run_episode(job: EpisodeJob) -> dict[str, Any]:
                 obs, reward, terminated, truncated, info = env.step(policy(obs))
                 steps += 1
                 total += float(reward)
-                collision = collision or bool(info.get("collision"))
-                diverged = diverged or bool(info.get("diverged"))
+                for flag in flags:
+                    failed[flag] = failed[flag] or bool(info.get(flag))
                 if info.get("success") and not success:
                     success, time_to_goal = True, steps * dt
                 if terminated or truncated:
@@ -157,8 +170,7 @@ def run_episode(job: EpisodeJob) -> dict[str, Any]:
         **job.tags,
         "seed": job.seed,
         "success": success,
-        "collision": collision,
-        "diverged": diverged,
+        **failed,
         "steps": steps,
         "time_to_goal_s": time_to_goal,
         "return": total,
@@ -358,7 +370,7 @@ def add_job_arguments(parser: argparse.ArgumentParser, seed: int = 0) -> argpars
 
 
 def _add_job_options(group, seed: int, seed_help: str, unit: str) -> None:
-    group.add_argument("--seed", type=int, default=seed, help=seed_help)
+    group.add_argument("--seed", type=seed_int, default=seed, help=seed_help)
     group.add_argument("--workers", type=positive_int, default=1, help=f"{unit} run in parallel (default 1)")
     group.add_argument(
         "--backend", choices=BACKENDS, default=None, help="process pool or Ray (default process; ray with --address)"

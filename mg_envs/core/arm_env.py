@@ -19,7 +19,6 @@ the next velocity stays within the robot's velocity limits.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import gymnasium as gym
@@ -27,23 +26,11 @@ import mujoco
 import numpy as np
 
 from mg_envs.core.rendering import SceneRenderer, check_image_size, check_render_mode
+from mg_envs.core.validation import validated_action
 from mg_envs.robots import Robot
 
 CONTROL_MODES = ("acceleration", "velocity")
 DIVERGENCE_VELOCITY_FACTOR = 10.0
-
-
-def validated_action(action, shape: tuple[int, ...]) -> np.ndarray:
-    """`action` as a float array of `shape`; ValueError for another size, or naming the
-    entries that are NaN or infinite."""
-    array = np.asarray(action, dtype=float)
-    if array.size != math.prod(shape):
-        raise ValueError(f"action must have shape {shape}, got {array.shape}")
-    array = array.reshape(shape)
-    bad = np.flatnonzero(~np.isfinite(array))
-    if bad.size:
-        raise ValueError(f"action has non-finite entries at indices {bad.tolist()}: {array.reshape(-1)[bad].tolist()}")
-    return array
 
 
 class ArmEnv(gym.Env):
@@ -61,6 +48,7 @@ class ArmEnv(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 30}
+    failure_flags: tuple[str, ...] = ("diverged",)  # `info` keys that flag a failed episode
 
     def __init__(
         self,

@@ -36,11 +36,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import gymnasium as gym
 import numpy as np
 
-from mg_policies.cep.leaves import QuadraticLeaf
-from mg_policies.cep.task_maps import arm_state, orientation_error
-from mg_policies.reach_controller import ReachController, ReachProblem
+from mg_policies.arm.experts import QuadraticLeaf
+from mg_policies.arm.reach import ReachController, ReachPolicy, ReachProblem, reach_problem
+from mg_policies.arm.task_maps import arm_state, orientation_error
 
 MIN_GAP = 1e-3  # FIRAS gaps are clamped here (at or past contact)
 
@@ -148,3 +149,10 @@ class APFReachController(ReachController):
         """The APF command (Eq. 4.5) at (q, qdot), as rad/s^2, scaled into the admissible box."""
         q, qdot = np.asarray(q, dtype=float), np.asarray(qdot, dtype=float)
         return self.into_box(superpose(self.leaves(q, qdot)), qdot)
+
+
+def apf_policy(env: gym.Env, seed: int, **gains) -> ReachPolicy:
+    """Artificial potential fields as a policy of a CageReach env, with `APFGains(**gains)`. The controller is
+    deterministic: `seed` (the runner's episode seed) is not used."""
+    problem = reach_problem(env)
+    return ReachPolicy(APFReachController(problem, gains=APFGains(**gains)), problem.max_acceleration)

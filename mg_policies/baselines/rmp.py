@@ -13,7 +13,7 @@ the mean of the product of the Gaussian experts N(a_k, A_k) pulled back to q (Eq
 an RMP is a `QuadraticLeaf` E(qddot) = -w ||R qddot - g||^2 with w R^T R = J^T A J and
 w R^T g = J^T A a (`gaussian_expert`), and `resolve` is the argmax of the product of such
 experts. So the RMP controller below builds its leaves exactly as CEP does (`leaves`), from
-the same task maps (`mg_policies.cep.task_maps`), and replaces CEP's sampling optimiser and
+the same task maps (`mg_policies.arm.task_maps`), and replaces CEP's sampling optimiser and
 its hard (uniform) experts by the closed form of Eq. 4.30.
 
 Leaves (the standard RMPflow forms, `RMPGains` holds their parameters):
@@ -53,11 +53,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import gymnasium as gym
 import numpy as np
 
-from mg_policies.cep.leaves import QuadraticLeaf
-from mg_policies.cep.task_maps import arm_state, orientation_error
-from mg_policies.reach_controller import ReachController, ReachProblem
+from mg_policies.arm.experts import QuadraticLeaf
+from mg_policies.arm.reach import ReachController, ReachPolicy, ReachProblem, reach_problem
+from mg_policies.arm.task_maps import arm_state, orientation_error
 
 MIN_BARRIER_DISTANCE = 1e-2  # barrier distances are clamped here (at or past contact)
 
@@ -349,3 +350,10 @@ class RMPReachController(ReachController):
         if np.all((lower <= acceleration) & (acceleration <= upper)):
             return acceleration
         return box_qp(precision, moment, lower, upper, self.into_box(acceleration, qdot))
+
+
+def rmp_policy(env: gym.Env, seed: int, **gains) -> ReachPolicy:
+    """RMPflow as a policy of a CageReach env, with `RMPGains(**gains)`. The controller is
+    deterministic: `seed` (the runner's episode seed) is not used."""
+    problem = reach_problem(env)
+    return ReachPolicy(RMPReachController(problem, gains=RMPGains(**gains)), problem.max_acceleration)

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 import torch
 
-from mg_policies.cep.leaves import BoundLeaf, QuadraticLeaf
+from mg_policies.arm.experts import BoundLeaf, QuadraticLeaf
 
 
 class ComposedEnergy:

@@ -8,7 +8,7 @@ Euler step of a double integrator over a horizon dt (Eq. A.28),
 and every task-space acceleration is linear in the joint acceleration a (xddot ~ J a, Eq.
 4.2). So each leaf, given the state, is one of two kinds of expert over a:
 
-- `QuadraticLeaf` (a Gaussian expert): E(a) = -weight * ||rows @ a - goal||^2;
+- `QuadraticLeaf` (a Gaussian expert, `mg_policies.arm.experts`): E(a) = -weight * ||rows @ a - goal||^2;
 - `BoundLeaf` (a uniform expert): E(a) = 0 if lower <= rows @ a <= upper, else -inf.
 
 The functions below are the leaves' state halves: pure numpy functions of the task-space
@@ -25,27 +25,10 @@ null set).
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 
 import numpy as np
 
-
-@dataclass(frozen=True)
-class QuadraticLeaf:
-    """E(a) = -weight * ||rows @ a - goal||^2."""
-
-    rows: np.ndarray  # (d, n)
-    goal: np.ndarray  # (d,)
-    weight: float
-
-
-@dataclass(frozen=True)
-class BoundLeaf:
-    """E(a) = 0 if lower <= rows @ a <= upper (element-wise), else -inf."""
-
-    rows: np.ndarray  # (m, n)
-    lower: np.ndarray  # (m,)
-    upper: np.ndarray  # (m,)
+from mg_policies.arm.experts import BoundLeaf, QuadraticLeaf
 
 
 @functools.cache

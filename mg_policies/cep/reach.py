@@ -11,14 +11,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import gymnasium as gym
 import numpy as np
 import torch
 
+from mg_policies.arm.reach import ReachController, ReachPolicy, ReachProblem, reach_problem
+from mg_policies.arm.task_maps import arm_state, obstacle_pairs, orientation_error, pair_projection, sphere_reach
 from mg_policies.cep import leaves
 from mg_policies.cep.composition import ComposedEnergy
 from mg_policies.cep.optimizer import OptimiserConfig, optimise
-from mg_policies.cep.task_maps import arm_state, obstacle_pairs, orientation_error, pair_projection, sphere_reach
-from mg_policies.reach_controller import ReachController, ReachProblem
 
 
 @dataclass(frozen=True)
@@ -129,3 +130,20 @@ class CEPReachController(ReachController):
             box = torch.as_tensor(box, dtype=self.dtype).to(self.device)
         best, _ = optimise(energy.score, box[0], box[1], self.optimiser, self.generator)
         return best if self._in_numpy else best.cpu().double().numpy()
+
+
+def cep_policy(
+    env: gym.Env, seed: int, device: str = "cpu", energies: dict | None = None, **optimiser
+) -> ReachPolicy:
+    """CEP as a policy of a CageReach env, with `OptimiserConfig(**optimiser)` (particles,
+    steps, method, ...) and `ReachEnergies(**energies)`; `seed` seeds its sampler (the
+    runner's factory signature, `training.runner`)."""
+    problem = reach_problem(env)
+    controller = CEPReachController(
+        problem,
+        energies=ReachEnergies(**(energies or {})),
+        optimiser=OptimiserConfig(**optimiser),
+        device=device,
+        seed=seed,
+    )
+    return ReachPolicy(controller, problem.max_acceleration)

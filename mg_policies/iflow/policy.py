@@ -73,3 +73,15 @@ class FieldPolicy:
     def __call__(self, obs: dict[str, np.ndarray], goal: np.ndarray | None = None) -> np.ndarray:
         """The action for a Dict observation, towards `goal` (default its `desired_goal`)."""
         return self.action(obs["observation"], obs["desired_goal"] if goal is None else goal)
+
+
+def field_policy(env: gym.Env, seed: int, checkpoint: str | None = None) -> FieldPolicy:
+    """A stable field as a policy of an S2VectorField env (the runner's factory signature,
+    `training.runner`): the field fitted in `checkpoint` (a `save_checkpoint` file), in its
+    own dtype, or without one the exact field `latent_field`. Deterministic: `seed` is unused."""
+    if checkpoint is None:
+        return FieldPolicy(latent_field, env)
+    from mg_policies.iflow.training import load_checkpoint
+
+    field, _ = load_checkpoint(checkpoint)
+    return FieldPolicy(field.velocity, env, dtype=next(field.parameters()).dtype)

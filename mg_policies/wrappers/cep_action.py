@@ -17,10 +17,10 @@ import math
 import gymnasium as gym
 import numpy as np
 
-from mg_envs.core.arm_env import validated_action
+from mg_envs.core.validation import validated_action
+from mg_policies.arm.reach import ReachPolicy, reach_problem
 from mg_policies.cep.optimizer import OptimiserConfig
 from mg_policies.cep.reach import CEPReachController
-from mg_policies.reaching import ReachPolicy, reach_problem
 
 ACTION_SLICES = {"target_offset": slice(0, 3), "metric_scale": slice(3, 4)}
 

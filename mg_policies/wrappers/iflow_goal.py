@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from mg_envs.core.arm_env import validated_action
+from mg_envs.core.validation import validated_action
 from mg_envs.lie import s2
 from mg_policies.iflow.policy import FieldPolicy, VelocityFn
 

@@ -1,6 +1,6 @@
 """Generates the six reaching scenes of `mg/CageReach-v0` (thesis Sec. 4.5.2, Tables 4.2-4.3).
 
-Every scene shares one target position and one start region (see `mg_envs.cage_reach`):
+Every scene shares one target position and one start region (see `mg_envs.cage_reach.env`):
 the arm starts high on its left (+y), with the flange near (0.18, 0.46, 0.82), and reaches a
 target low in front-right at (0.55, -0.3, 0.3) (low enough that the forearm can slope down
 into a cage around it). Obstacles sit on the straight line between the two, so straight-line
@@ -21,8 +21,8 @@ The 6-D goal's orientation (`target_rpy`): pointing down into the cages, whose t
 along the start-target line in the other four scenes, the pose of an arm that reaches straight
 at the target.
 
-Run `python -m mg_envs.data.cage_scenes` to rewrite `assets/cage_scenes/*.json`;
-`tests/test_cage_reach.py` checks that the committed files are what this module makes.
+Run `python -m mg_envs.cage_reach.scene_generator` to rewrite `assets/cage_scenes/*.json`;
+`tests/mg_envs/cage_reach/test_cage_reach.py` checks that the committed files are what this module makes.
 """
 
 from __future__ import annotations

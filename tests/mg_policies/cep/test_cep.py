@@ -9,11 +9,11 @@ import torch
 
 import mg_envs  # noqa: F401
 from mg_envs.robots import load_robot
+from mg_policies.arm.task_maps import arm_state, orientation_error
 from mg_policies.cep import leaves
 from mg_policies.cep.composition import ComposedEnergy
 from mg_policies.cep.optimizer import OptimiserConfig, optimise
-from mg_policies.cep.task_maps import arm_state, orientation_error
-from mg_policies.reaching import cep
+from mg_policies.cep.reach import cep_policy
 
 DT = 0.05
 RNG = np.random.default_rng(0)
@@ -183,7 +183,7 @@ def test_cep_is_deterministic_under_a_seed_and_collision_free_in_cage_1():
     actions = []
     for _ in range(2):
         obs, _ = env.reset(seed=4)
-        policy = cep(env, seed=4)
+        policy = cep_policy(env, seed=4)
         actions.append([])
         for _ in range(500):  # 2 s
             action = policy(obs)
@@ -197,7 +197,7 @@ def test_cep_is_deterministic_under_a_seed_and_collision_free_in_cage_1():
 def test_cep_reaches_past_one_obstacle():
     env = gym.make("mg/CageReach-v0", scene="one_obstacle")
     obs, info = env.reset(seed=1)
-    policy = cep(env, seed=1)
+    policy = cep_policy(env, seed=1)
     for _ in range(7500):
         obs, _, terminated, _, info = env.step(policy(obs))
         if terminated or info["success"]:

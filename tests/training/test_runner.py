@@ -94,6 +94,7 @@ def test_missing_ray_says_how_to_install(monkeypatch):
 # --- episode semantics on a toy env: success after `goal_at` steps, collision after `hit_at` -----
 class Countdown(gym.Env):
     control_dt = 0.01
+    failure_flags = ("collision",)
     observation_space = gym.spaces.Box(0.0, np.inf, (1,))
     action_space = gym.spaces.Box(-1.0, 1.0, (1,))
 
@@ -151,6 +152,14 @@ def test_success_is_ever_reached_and_limits_apply():
     assert (capped["success"], capped["steps"], capped["time_to_goal_s"]) == (False, 8, None)
     crashed = run_episode(countdown(goal_at=2, hit_at=4, stop_on_success=False))
     assert (crashed["success"], crashed["collision"], crashed["steps"]) == (True, True, 4)
+    assert "diverged" not in crashed  # only the env's own failure flags are columns
+
+
+def test_rows_have_the_failure_flags_of_their_env():
+    s2 = run_episode(EpisodeJob("mg/S2VectorField-v0", policy="training.scripted:hold_still", max_steps=3))
+    assert list(s2) == ["seed", "success", "steps", "time_to_goal_s", "return"]  # S² has no failure flags
+    with pytest.raises(ValueError, match=r"failure flags \['collision'\] clash with the job's tags"):
+        run_episode(countdown(goal_at=2, tags={"collision": "x"}))
     at_goal = run_episode(countdown(goal_at=0))
     assert (at_goal["success"], at_goal["steps"], at_goal["time_to_goal_s"]) == (True, 0, 0.0)
 

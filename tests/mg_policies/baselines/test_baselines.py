@@ -6,13 +6,13 @@ import pytest
 import torch
 from scipy.optimize import lsq_linear, minimize
 
-from mg_envs.cage_reach import HOME
+from mg_envs.cage_reach.env import HOME
 from mg_envs.robots import load_robot
+from mg_policies.arm.experts import BoundLeaf, QuadraticLeaf
+from mg_policies.arm.reach import ReachProblem
 from mg_policies.baselines import APFReachController, RMPReachController, gaussian_expert, resolve
 from mg_policies.baselines.rmp import box_qp
 from mg_policies.cep.composition import ComposedEnergy
-from mg_policies.cep.leaves import BoundLeaf, QuadraticLeaf
-from mg_policies.reach_controller import ReachProblem
 from training.runner import EpisodeJob, run_episode
 
 CAGE = "mg/CageReach-v0"
@@ -87,7 +87,7 @@ def test_gaussian_expert_pulls_the_metric_back():
 def test_reaches_a_free_target(method, goal, seconds):
     steps = round(seconds / 0.004)
     job = EpisodeJob(
-        CAGE, {"scene": FREE_SCENE, "goal": goal}, f"mg_policies.reaching:{method}", seed=0, max_steps=steps
+        CAGE, {"scene": FREE_SCENE, "goal": goal}, f"mg_policies.baselines:{method}_policy", seed=0, max_steps=steps
     )
     row = run_episode(job)
     assert row["success"] and not row["collision"], row
@@ -100,7 +100,7 @@ def test_rmp_avoids_one_obstacle(record_property):
             EpisodeJob(
                 CAGE,
                 {"scene": "one_obstacle"},
-                "mg_policies.reaching:rmp",
+                "mg_policies.baselines:rmp_policy",
                 seed=seed,
                 max_steps=2500,
                 stop_on_success=False,

@@ -20,8 +20,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from mg_envs.cage_reach.scene_generator import SCENE_DIR
 from mg_envs.core.scene import Obstacle
-from mg_envs.data.cage_scenes import SCENE_DIR
 
 BUNDLED_SCENES = ("one_obstacle", "three_obstacles", "cross", "double_cross", "cage_1", "cage_2")
 DEFAULT_RPY = (math.pi, 0.0, 0.0)

@@ -9,10 +9,10 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
+from mg_envs.cage_reach.scenes import ReachScene, load_scene
 from mg_envs.core.arm_env import DIVERGENCE_VELOCITY_FACTOR, ArmEnv
 from mg_envs.core.goal_env import GoalEnv
 from mg_envs.core.scene import arm_scene, geom_ids
-from mg_envs.reach_scene import ReachScene, load_scene
 from mg_envs.robots import load_robot
 
 GOALS = ("position", "pose")
@@ -94,7 +94,7 @@ class CageReachEnv(ArmEnv, GoalEnv):
     ## Arguments
     - `scene`: one of `one_obstacle`, `three_obstacles`, `cross`, `double_cross`, `cage_1`,
       `cage_2`, a scene dict, or the path of a scene JSON file (format in
-      `mg_envs.reach_scene`).
+      `mg_envs.cage_reach.scenes`).
     - `goal`: `"position"` (3D) or `"pose"` (6D).
     - `max_joint_acceleration`: rad/s^2 for a unit action (default 10).
     - `render_mode`: `None`, `"rgb_array"` or `"human"`; `width`, `height`: image size.
@@ -102,6 +102,8 @@ class CageReachEnv(ArmEnv, GoalEnv):
     ## Version History
     - v0: initial version.
     """
+
+    failure_flags = ("collision", "diverged")
 
     def __init__(
         self,

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import torch
 
-from mg_envs.data import lasa
-from mg_envs.data.lasa import LASA_SHAPES, lasa_on_sphere, load_lasa, sphere_demonstrations
 from mg_envs.lie import s2
+from mg_envs.s2_field import lasa
+from mg_envs.s2_field.lasa import LASA_SHAPES, lasa_on_sphere, load_lasa, sphere_demonstrations
 
 
 def test_the_30_shapes_are_the_bundled_files():

@@ -8,7 +8,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import mg_envs  # noqa: F401
-from mg_policies.reaching import cep
+from mg_policies.cep.reach import cep_policy
 from mg_policies.wrappers import CEPAction
 
 
@@ -20,7 +20,7 @@ def test_neutral_action_reproduces_plain_cep():
         obs, *_ = wrapped.step(np.zeros(4, dtype=np.float32))
     plain = gym.make("mg/CageReach-v0", scene="one_obstacle")
     plain_obs, _ = plain.reset(seed=3)
-    policy = cep(plain, seed=3)
+    policy = cep_policy(plain, seed=3)
     for _ in range(agent_steps * inner_steps):
         plain_obs, *_ = plain.step(policy(plain_obs))
     np.testing.assert_array_equal(obs["observation"], plain_obs["observation"])

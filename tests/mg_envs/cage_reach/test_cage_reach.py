@@ -6,9 +6,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from mg_envs.cage_reach import HOME, START_SPREAD, CageReachEnv
-from mg_envs.data import cage_scenes
-from mg_envs.reach_scene import BUNDLED_SCENES, SceneError, load_scene
+from mg_envs.cage_reach import scene_generator as cage_scenes
+from mg_envs.cage_reach.env import HOME, START_SPREAD, CageReachEnv
+from mg_envs.cage_reach.scenes import BUNDLED_SCENES, SceneError, load_scene
 from mg_envs.robots import load_robot
 
 

@@ -82,8 +82,18 @@ def test_bench_cep_ablation_counts_successes_per_setting(tmp_path):
         (["bench", "cep", "--particles", "0,50"], "--particles must be integers >= 1"),
         (["bench", "cep", "--steps", "one"], "--steps must be comma-separated integers"),
         (["eval", "lasa-2d", "--shapes", "Circle"], "unknown shapes ['Circle']"),
-        (["record", "mg/S2VectorField-v0", "--env-kwargs", "{shape"], "--env-kwargs and --policy-kwargs take JSON"),
+        (["record", "mg/S2VectorField-v0", "--env-kwargs", "{shape"], "--env-kwargs takes a JSON object"),
+        (["record", "mg/S2VectorField-v0", "--env-kwargs", "[1, 2]"], "--env-kwargs takes a JSON object like"),
+        (["record", "mg/S2VectorField-v0", "--policy-kwargs", "3"], "--policy-kwargs takes a JSON object like"),
         (["record", "mg/S2VectorField-v0", "--policy", "nope:x"], "policy 'nope:x': cannot import module 'nope'"),
+        (["record", "mg/Nope-v0"], "unknown env ids ['mg/Nope-v0']; the registered ids: ['mg/CageReach-v0'"),
+        (["record", "mg/S2VectorField-v0", "--policy", "cep"], "policy 'cep' does not fit mg/S2VectorField-v0; its"),
+        (["record", "mg/CageReach-v0", "--env-kwargs", '{"scene": "bogus"}'], "cannot make mg/CageReach-v0 with"),
+        (["record", "mg/CageReach-v0", "--env-kwargs", '{"colour": 1}'], "cannot make mg/CageReach-v0 with"),
+        (["record", "mg/CageReach-v0", "--size", "5000"], "cannot make mg/CageReach-v0 with"),
+        (["record", "mg/CageReach-v0", "--policy", "cep", "--policy-kwargs", '{"particles": 0}'], "policy 'cep' with"),
+        (["record", "mg/CageReach-v0", "--out", "x.txt"], "--out must name a .gif file"),
+        (["bench", "env", "--envs", "mg/Nope-v0"], "unknown env ids ['mg/Nope-v0']"),
     ],
 )
 def test_bad_arguments_are_usage_errors_not_tracebacks(argv, message, capsys):
@@ -91,6 +101,56 @@ def test_bad_arguments_are_usage_errors_not_tracebacks(argv, message, capsys):
         main(argv)
     assert exit_info.value.code == 2
     assert capsys.readouterr().err.startswith(f"mg: error: {message}")
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["bench", "env", "--steps", "-5"], "bench env: argument --steps: must be >= 1, got -5"),
+        (["bench", "cep", "--threads", "0"], "bench cep: argument --threads: must be >= 1, got 0"),
+        (["bench", "cep", "--states", "0"], "bench cep: argument --states: must be >= 1"),
+        (["bench", "cep", "--repeats", "0"], "bench cep: argument --repeats: must be >= 1"),
+        (["bench", "cep", "--device", "bogus"], "bench cep: argument --device: 'bogus' is not a torch device"),
+        (["eval", "cage", "--particles", "0"], "eval cage: argument --particles: must be >= 1"),
+        (["eval", "cage", "--steps", "0"], "eval cage: argument --steps: must be >= 1"),
+        (["eval", "cage", "--seed", "-1"], "eval cage: argument --seed: must be >= 0"),
+        (["eval", "lasa-s2", "--iterations", "-1"], "eval lasa-s2: argument --iterations: must be >= 1"),
+        (["eval", "lasa-s2", "--radius", "-1"], "eval lasa-s2: argument --radius: must be a finite number > 0"),
+        (["eval", "lasa-s2", "--radius", "3.2"], "eval lasa-s2: argument --radius: must be below pi"),
+        (["eval", "lasa-2d", "--iterations", "0"], "eval lasa-2d: argument --iterations: must be >= 1"),
+        (["record", "mg/CageReach-v0", "--seed", "-3"], "record: argument --seed: must be >= 0"),
+        (["demo", "--seed", "x"], "demo: argument --seed: invalid seed_int value: 'x'"),
+        (["bench", "nothing"], "bench: argument target: invalid choice: 'nothing'"),
+    ],
+)
+def test_bad_option_values_are_usage_errors_before_any_work(argv, message, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 2
+    assert capsys.readouterr().err.splitlines()[-1].startswith(f"mg: error: {message}")
+
+
+def test_a_cuda_device_on_a_machine_without_one_is_a_usage_error(capsys):
+    import torch
+
+    if torch.cuda.is_available():
+        pytest.skip("this machine has a CUDA device")
+    with pytest.raises(SystemExit):
+        main(["bench", "cep", "--device", "cuda"])
+    expected = "mg: error: bench cep: argument --device: 'cuda': no cuda device on this machine"
+    assert capsys.readouterr().err.splitlines()[-1] == expected
+
+
+def test_every_env_has_its_policies_and_the_scripted_ones():
+    from training.policies import policies_for
+    from training.registry import mg_env_ids
+    from training.runner import resolve_policy
+
+    for env_id in mg_env_ids():
+        names = policies_for(env_id)
+        assert {"random", "hold"} <= set(names) and len(names) > 2, env_id
+        for path in names.values():
+            resolve_policy(path)  # importable
 
 
 def test_record_writes_a_gif_of_every_tenth_step_and_a_strip(tmp_path, capsys):
@@ -108,6 +168,13 @@ def test_record_runs_cep_with_env_and_policy_arguments(tmp_path, capsys):
     main(["record", "mg/CageReach-v0", "--policy", "cep", *argv, "--out", str(gif)])
     assert "cep in mg/CageReach-v0: did not succeed after 25 steps (0.10 s)" in capsys.readouterr().out
     assert iio.imread(gif, index=None).shape == (4, 48, 48, 3)  # reset state, steps 10, 20, the last (25)
+
+
+def test_record_runs_the_s2_field_policy_to_the_goal(tmp_path, capsys):
+    gif = tmp_path / "field.gif"
+    main(["record", "mg/S2VectorField-v0", "--policy", "field", "--steps", "1000", "--size", "32", "--out", str(gif)])
+    out = capsys.readouterr().out
+    assert out.startswith("field in mg/S2VectorField-v0: succeeded after"), out
 
 
 def test_bad_lists_are_rejected():

@@ -9,12 +9,12 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from mg_envs.core.arm_env import validated_action
 from mg_envs.core.goal_env import GoalEnv
 from mg_envs.core.rendering import check_image_size, check_render_mode
-from mg_envs.core.sphere_scene import SphereScene
-from mg_envs.data.lasa import NORTH_POLE, SphereDemonstrations, lasa_on_sphere, sphere_demonstrations, unit_vector
+from mg_envs.core.validation import validated_action
 from mg_envs.lie import s2
+from mg_envs.s2_field.lasa import NORTH_POLE, SphereDemonstrations, lasa_on_sphere, sphere_demonstrations, unit_vector
+from mg_envs.s2_field.sphere_scene import SphereScene
 
 STARTS = ("demo", "uniform")
 SUCCESS_TOLERANCE = 0.01  # rad
@@ -27,7 +27,7 @@ def integrate(x: np.ndarray, velocity: np.ndarray, dt: float) -> np.ndarray:
     P_x v = v - (x·v)x is the projection onto the tangent plane T_x S², and Exp_x(w) =
     cos‖w‖·x + (sin‖w‖/‖w‖)·w the geodesic, so the point moves along a great circle by
     dt·‖P_x v‖ radians. This is `mg_envs.lie.s2.exp` written in numpy for speed (about 20x
-    faster than the torch function on one point; `tests/test_s2_vector_field.py` keeps them
+    faster than the torch function on one point; `tests/mg_envs/s2_field/test_s2_vector_field.py` keeps them
     equal): sin θ/θ and cos θ have no cancellation, so no series branch is needed.
     """
     x = np.asarray(x, dtype=np.float64)
@@ -60,7 +60,7 @@ class S2VectorFieldEnv(GoalEnv):
     """A point on the unit sphere S² driven by tangent velocities to an attractor (the goal).
 
     The stable-vector-field task of the thesis (Sec. 3.4.1): LASA handwriting motions mapped
-    onto S² by the exponential map at the goal (`mg_envs.data.lasa.lasa_on_sphere`, LieFlows'
+    onto S² by the exponential map at the goal (`mg_envs.s2_field.lasa.lasa_on_sphere`, LieFlows'
     preprocessing) are the demonstrations, available as `env.unwrapped.demonstrations`
     (a `SphereDemonstrations`: positions (n_demos, n_points, 3), velocities, dt, goal), so a
     policy can be learnt from the env; the agent or a stable vector field then drives the point
@@ -99,7 +99,7 @@ class S2VectorFieldEnv(GoalEnv):
     the goal. Reaching the goal does not end the episode.
 
     ## Arguments
-    - `shape`: a LASA shape name (`mg_envs.data.lasa.LASA_SHAPES`), default `"NShape"`
+    - `shape`: a LASA shape name (`mg_envs.s2_field.lasa.LASA_SHAPES`), default `"NShape"`
       (the shape of LieFlows' S² script); `None` when `demonstrations` is given.
     - `demonstrations`: the user's own demonstrations instead of LASA: a nested list
       (n_demos, T, 3) of unit vectors, or the path of a `.npy` array of that shape or of a
@@ -119,6 +119,7 @@ class S2VectorFieldEnv(GoalEnv):
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 100}
+    failure_flags: tuple[str, ...] = ()  # the point cannot fail: it moves exactly on the sphere
 
     def __init__(
         self,

@@ -1,14 +1,16 @@
-"""The part every reaching controller (CEP, RMP, APF) shares: the scene it avoids, the target,
-the arm's limits and the box of admissible joint accelerations."""
+"""The reach problem every reaching controller (CEP, RMP, APF) shares: the scene it avoids,
+the target, the arm's limits and the box of admissible joint accelerations; built from a
+`mg/CageReach-v0` env by `reach_problem`, and run as the env's policy by `ReachPolicy`."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import gymnasium as gym
 import numpy as np
 
 from mg_envs.robots import Robot
-from mg_policies.cep.task_maps import ArmState, obstacle_pairs, pair_projection
+from mg_policies.arm.task_maps import ArmState, obstacle_pairs, pair_projection
 
 
 @dataclass(frozen=True)
@@ -76,3 +78,33 @@ class ReachController:
         sphere, obstacle = np.nonzero(gap < (influence * pairs.alpha if relative else influence))
         rows = pair_projection(state, pairs, sphere, obstacle)
         return gap[sphere, obstacle], pairs.rate[sphere, obstacle], rows, pairs.alpha[sphere, obstacle]
+
+
+def reach_problem(env: gym.Env) -> ReachProblem:
+    """The robot, obstacles, target and limits of a CageReach env (wrapped or not)."""
+    arm = env.unwrapped
+    scene = arm.scene
+    return ReachProblem(
+        robot=arm.robot,
+        obstacle_centers=np.array([o.center for o in scene.obstacles]).reshape(-1, 3),
+        obstacle_radii=np.array([o.radius for o in scene.obstacles]),
+        target_position=scene.target_position,
+        target_rotation=scene.target_rotation if arm.goal == "pose" else None,
+        max_acceleration=arm.max_joint_acceleration,
+        control_dt=arm.control_dt,
+    )
+
+
+class ReachPolicy:
+    """Wraps a controller with `joint_acceleration(q, qdot)` as a CageReach policy
+    `policy(obs) -> action` (the normalised joint accelerations)."""
+
+    def __init__(self, controller, max_acceleration: np.ndarray):
+        self.controller = controller
+        self.max_acceleration = np.asarray(max_acceleration, dtype=float)
+
+    def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        state = obs["observation"]
+        n = len(self.max_acceleration)
+        acceleration = self.controller.joint_acceleration(state[:n], state[n : 2 * n])
+        return np.clip(acceleration / self.max_acceleration, -1.0, 1.0).astype(np.float32)

@@ -1,0 +1,2 @@
+"""What every arm controller shares: task maps and their Jacobians (`task_maps`), experts over
+joint accelerations (`experts`), and the reach problem with its admissible box (`reach`)."""

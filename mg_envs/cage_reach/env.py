@@ -9,8 +9,8 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-from mg_envs.cage_reach.scenes import ReachScene, load_scene
-from mg_envs.core.arm_env import DIVERGENCE_VELOCITY_FACTOR, ArmEnv
+from mg_envs.cage_reach.scenes import ReachScene, check_reachable, load_scene
+from mg_envs.core.arm_env import ArmEnv
 from mg_envs.core.goal_env import GoalEnv
 from mg_envs.core.scene import arm_scene, geom_ids
 from mg_envs.robots import load_robot
@@ -64,12 +64,17 @@ class CageReachEnv(ArmEnv, GoalEnv):
     ## Action Space
     `Box(-1, 1, (7,), float32)`: joint accelerations, scaled by `max_joint_acceleration`
     (rad/s^2), executed by computed torque in MuJoCo at 250 Hz (two 2 ms physics steps per
-    env step), limited so that joint speeds stay within the arm's velocity limits.
+    env step), limited so that joint speeds stay within the arm's velocity limits and the
+    joints brake ahead of their limits (`mg_envs.core.arm_env`). In free motion the speeds stay
+    within the limits (to 1e-3 relative: MuJoCo integrates the joint damping implicitly); the
+    impulse of a contact can push them past (up to 1.1x seen with random actions in cage_1).
 
     ## Observation Space
     `Dict` (a `GoalEnv`):
     - `observation` (23,): joint positions (7), joint velocities (7), flange position (3) and
-      the first two columns of the flange rotation matrix (6).
+      the first two columns of the flange rotation matrix (6). Bounds: the joint ranges widened
+      by 0.1 rad (MuJoCo's limits are soft), 10x the velocity limits (beyond either the step
+      counts as diverged), the 1.5 m cube around the base, and [-1, 1].
     - `achieved_goal`: the flange position (3,) for `goal="position"`; position and unit
       quaternion (w, x, y, z) (7,) for `goal="pose"`.
     - `desired_goal`: the target, in the same form.
@@ -100,7 +105,10 @@ class CageReachEnv(ArmEnv, GoalEnv):
     - `render_mode`: `None`, `"rgb_array"` or `"human"`; `width`, `height`: image size.
 
     ## Version History
-    - v0: initial version.
+    - v0: initial version. Fixed before the first release: the joints brake ahead of their
+      limits (random actions struck them and threw other joints to 1.7x their speed limits),
+      the observation bounds allow MuJoCo's soft-limit overshoot, and divergence includes
+      MuJoCo's own resets (bad qpos / qvel warnings) and joints far beyond their ranges.
     """
 
     failure_flags = ("collision", "diverged")
@@ -117,12 +125,9 @@ class CageReachEnv(ArmEnv, GoalEnv):
         if goal not in GOALS:
             raise ValueError(f"goal must be one of {GOALS}, got {goal!r}")
         self.scene: ReachScene = load_scene(scene)
-        if np.abs(self.scene.target_position).max() > WORKSPACE_HALF_WIDTH - 0.2:
-            raise ValueError(
-                f"scene {self.scene.name}: the target {self.scene.target_position.tolist()} is out of reach"
-            )
         self.goal = goal
         robot = load_robot("iiwa14")
+        check_reachable(self.scene, robot)
         spec = arm_scene(robot, list(self.scene.obstacles))
         spec.worldbody.add_site(
             name="target",
@@ -152,15 +157,16 @@ class CageReachEnv(ArmEnv, GoalEnv):
         self.observation_space = self._observation_space()
 
     def _observation_space(self) -> gym.spaces.Dict:
-        """Bounds: joint limits, the divergence speed bound, the workspace cube, unit vectors."""
-        speed = DIVERGENCE_VELOCITY_FACTOR * self.robot.velocity_limits
-        low = np.concatenate([self.robot.q_lower, -speed, np.full(3, -WORKSPACE_HALF_WIDTH), -np.ones(6)])
+        """Bounds: the base env's joint-state bounds (the joint limits with MuJoCo's soft-limit
+        margin, the divergence speed), the workspace cube, unit vectors."""
+        joints_low, joints_high = self.joint_state_bounds()
+        low = np.concatenate([joints_low, np.full(3, -WORKSPACE_HALF_WIDTH), -np.ones(6)])
         goal_low = (
             np.full(3, -WORKSPACE_HALF_WIDTH)
             if self.goal == "position"
             else np.r_[[-WORKSPACE_HALF_WIDTH] * 3, -np.ones(4)]
         )
-        upper = np.concatenate([self.robot.q_upper, speed, np.full(3, WORKSPACE_HALF_WIDTH), np.ones(6)])
+        upper = np.concatenate([joints_high, np.full(3, WORKSPACE_HALF_WIDTH), np.ones(6)])
         goal = gym.spaces.Box(goal_low, -goal_low, dtype=np.float64)
         return gym.spaces.Dict(
             {"observation": gym.spaces.Box(low, upper, dtype=np.float64), "achieved_goal": goal, "desired_goal": goal}
@@ -200,14 +206,16 @@ class CageReachEnv(ArmEnv, GoalEnv):
         if self._flange_state is None or not np.array_equal(q, self._flange_state.q):
             pose = self.robot.fk(q)
             position, rotation = pose[:3, 3], pose[:3, :3]
-            achieved = self._goal_vector(position, matrix_to_quaternion(rotation) if self.goal == "pose" else None)
+            quat = np.clip(matrix_to_quaternion(rotation), -1.0, 1.0) if self.goal == "pose" else None
+            achieved = self._goal_vector(position, quat)
             distance, angle = self._distance_and_angle(achieved, self._desired_goal)
             self._flange_state = FlangeState(q, position, rotation, achieved, float(distance), float(angle))
         return self._flange_state
 
     def _get_obs(self) -> dict[str, np.ndarray]:
         flange = self._flange()
-        observation = np.concatenate([flange.q, self.qdot, flange.position, flange.rotation[:, :2].T.reshape(6)])
+        axes = np.clip(flange.rotation[:, :2].T.reshape(6), -1.0, 1.0)  # unit vectors, to the last rounding
+        observation = np.concatenate([flange.q, self.qdot, flange.position, axes])
         return {
             "observation": observation,
             "achieved_goal": flange.achieved_goal.copy(),

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +23,7 @@ import pinocchio as pin
 
 from mg_envs.cage_reach.scene_generator import SCENE_DIR
 from mg_envs.core.scene import Obstacle
+from mg_envs.robots import Robot
 
 BUNDLED_SCENES = ("one_obstacle", "three_obstacles", "cross", "double_cross", "cage_1", "cage_2")
 DEFAULT_RPY = (math.pi, 0.0, 0.0)
@@ -55,7 +57,8 @@ def _obstacle(entry: Any, index: int, source: str) -> Obstacle:
             f"scene {source}: obstacles[{index}] must be {{'center': [x, y, z], 'radius': r}}, got {entry!r}"
         )
     radius = entry["radius"]
-    if isinstance(radius, bool) or not isinstance(radius, (int, float)) or not (0 < radius < math.inf):
+    is_number = isinstance(radius, numbers.Real) and not isinstance(radius, (bool, np.bool_))
+    if not is_number or not (0 < radius < math.inf):
         raise SceneError(f"scene {source}: obstacles[{index}].radius must be a positive number, got {radius!r}")
     return Obstacle(tuple(_vector(entry["center"], f"obstacles[{index}].center", source)), float(radius))
 
@@ -93,3 +96,30 @@ def load_scene(scene: str | os.PathLike | dict) -> ReachScene:
     except json.JSONDecodeError as error:
         raise SceneError(f"scene {name}: not valid JSON ({error})") from error
     return parse_scene({**document, "name": name} if isinstance(document, dict) else document, name)
+
+
+def reach_sphere(robot: Robot) -> tuple[np.ndarray, float]:
+    """The sphere that holds every end-effector position of the arm: centred at its shoulder
+    (the origin of the second joint, the first that moves the upper arm) with the radius of the
+    straight arm (q = 0), the farthest the end effector gets from the shoulder."""
+    pin.forwardKinematics(robot.pin_model, robot.pin_data, np.zeros(robot.nq))
+    shoulder = robot.pin_data.oMi[2].translation.copy()
+    return shoulder, float(np.linalg.norm(robot.fk(np.zeros(robot.nq))[:3, 3] - shoulder))
+
+
+def check_reachable(scene: ReachScene, robot: Robot) -> None:
+    """SceneError unless the arm can reach the target: above the floor (z > 0), within the arm's
+    reach sphere, and outside every obstacle."""
+    target = scene.target_position
+    if target[2] <= 0.0:
+        raise SceneError(f"scene {scene.name}: the target {target.tolist()} is not above the floor (z > 0)")
+    shoulder, reach = reach_sphere(robot)
+    distance = float(np.linalg.norm(target - shoulder))
+    if distance > reach:
+        raise SceneError(
+            f"scene {scene.name}: the target {target.tolist()} is out of reach: {distance:.3f} m from the "
+            f"shoulder at {np.round(shoulder, 3).tolist()}, the arm reaches {reach:.3f} m"
+        )
+    for index, obstacle in enumerate(scene.obstacles):
+        if np.linalg.norm(target - obstacle.center) < obstacle.radius:
+            raise SceneError(f"scene {scene.name}: the target {target.tolist()} is inside obstacles[{index}]")

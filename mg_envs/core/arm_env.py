@@ -14,7 +14,18 @@ commanded acceleration a* is executed by computed torque from MuJoCo's model,
 
 recomputed at every physics substep and applied through the robot's motors, so contacts and
 joint limits act physically on the arm. The commanded acceleration is first limited so that
-the next velocity stays within the robot's velocity limits.
+the next velocity stays within the robot's velocity limits and, near a joint limit, within the
+speed from which the joint can still stop before the limit at `max_joint_acceleration`
+(`sqrt(2 a d)`, d the distance left): the arm brakes ahead of its limits instead of striking
+MuJoCo's soft limit constraint, whose impulse the computed torque does not see and which
+threw the other joints past their velocity limits (1.7x with random actions).
+
+A control step is flagged as diverged (`info["diverged"]`, the state restored to the one before
+the step where that one was finite, the episode terminated) when the state is not finite, MuJoCo raised a bad-qpos,
+bad-qvel or bad-qacc warning during it (MuJoCo then resets the simulation by itself), a joint
+is faster than `DIVERGENCE_VELOCITY_FACTOR` times its velocity limit, or a joint is more than
+`JOINT_LIMIT_MARGIN` beyond its range: so the arm's state always lies in the bounds the tasks
+give their observation spaces.
 """
 
 from __future__ import annotations
@@ -31,6 +42,12 @@ from mg_envs.robots import Robot
 
 CONTROL_MODES = ("acceleration", "velocity")
 DIVERGENCE_VELOCITY_FACTOR = 10.0
+JOINT_LIMIT_MARGIN = 0.1  # rad beyond its range (MuJoCo's limits are soft) at which a joint counts as diverged
+SIMULATION_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+)
 
 
 class ArmEnv(gym.Env):
@@ -88,6 +105,8 @@ class ArmEnv(gym.Env):
         self.robot_geoms = self._robot_geoms()
         self._robot_geom_mask = self.geom_mask(self.robot_geoms)
         self._runaway_speed = DIVERGENCE_VELOCITY_FACTOR * robot.velocity_limits
+        self._q_low, self._q_high = robot.q_lower - JOINT_LIMIT_MARGIN, robot.q_upper + JOINT_LIMIT_MARGIN
+        self._braking = 2.0 * self.max_joint_acceleration
         self._acc_command = np.zeros(model.nv)
         self._torque = np.zeros(model.nv)
         self._no_contacts = np.zeros((0, 2), dtype=int)
@@ -142,6 +161,7 @@ class ArmEnv(gym.Env):
             raise ValueError(
                 f"expected qpos ({self.model.nq},) and qvel ({self.model.nv},), got {qpos.shape} and {qvel.shape}"
             )
+        _require_finite(qpos=qpos, qvel=qvel)
         self.data.qpos[:], self.data.qvel[:] = qpos, qvel
         if time is not None:
             self.data.time = time
@@ -154,9 +174,15 @@ class ArmEnv(gym.Env):
 
     def set_robot_state(self, q: np.ndarray, qdot: np.ndarray | None = None) -> None:
         """Set the robot's joints (and velocities, default zero), leaving the rest of the scene."""
+        _require_finite(q=q, qdot=0.0 if qdot is None else qdot)
         self.data.qpos[self.qpos_ids] = q
         self.data.qvel[self.dof_ids] = 0.0 if qdot is None else qdot
         self._forward()
+
+    def joint_state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds (low, high) of (q, qdot) that hold at every observation: a step that would
+        leave them counts as diverged and is undone (`_diverged`)."""
+        return np.concatenate([self._q_low, -self._runaway_speed]), np.concatenate([self._q_high, self._runaway_speed])
 
     # --- contacts --------------------------------------------------------------------------
     def _touching_now(self) -> np.ndarray:
@@ -206,13 +232,16 @@ class ArmEnv(gym.Env):
 
     # --- stepping --------------------------------------------------------------------------
     def _commanded_acceleration(self, action: np.ndarray) -> np.ndarray:
-        """Joint accelerations a* for a normalised action, within the velocity limits."""
-        vmax, qdot = self.robot.velocity_limits, self.qdot
+        """Joint accelerations a* for a normalised action: the next velocity within the velocity
+        limits and within sqrt(2 a d) towards each joint limit, d the distance left to it."""
+        vmax, q, qdot = self.robot.velocity_limits, self.q, self.qdot
         if self.control == "acceleration":
             acc = action * self.max_joint_acceleration
         else:
             acc = (action * vmax - qdot) / self.control_dt
-        return np.minimum(np.maximum(acc, (-vmax - qdot) / self.control_dt), (vmax - qdot) / self.control_dt)
+        up = np.minimum(vmax, np.sqrt(self._braking * np.maximum(self.robot.q_upper - q, 0.0)))
+        down = np.minimum(vmax, np.sqrt(self._braking * np.maximum(q - self.robot.q_lower, 0.0)))
+        return np.minimum(np.maximum(acc, (-down - qdot) / self.control_dt), (up - qdot) / self.control_dt)
 
     def _apply_computed_torque(self) -> None:
         """tau = M a* + c - tau_passive on the robot's motors (after mj_step1), a* the
@@ -226,6 +255,8 @@ class ArmEnv(gym.Env):
     def do_simulation(self, action: np.ndarray) -> bool:
         """Run one control step; returns False (and restores the state) if it diverged."""
         before = self.get_state()
+        for warning in SIMULATION_WARNINGS:  # counted afresh each step: MuJoCo keeps them until a reset
+            self.data.warning[warning].number = 0
         self._acc_command[self.dof_ids] = self._commanded_acceleration(action)  # other dofs stay 0
         touching = []
         for _ in range(self.substeps):
@@ -238,15 +269,21 @@ class ArmEnv(gym.Env):
         touching.append(self._touching_now())
         self._step_contacts = np.concatenate(touching)
         if self._diverged():
-            self.set_state(**before)
+            if np.isfinite(before["qpos"]).all() and np.isfinite(before["qvel"]).all():
+                self.set_state(**before)  # else it was written in bad: MuJoCo's reset state stays
             return False
         return True
 
     def _diverged(self) -> bool:
-        state_finite = np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all()
+        """Whether the step just taken diverged (see the module docstring)."""
+        data = self.data
+        if any(data.warning[warning].number for warning in SIMULATION_WARNINGS):
+            return True  # MuJoCo found a bad qpos, qvel or qacc and reset the simulation itself
+        if not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()):
+            return True
+        q = self.q
         runaway = (np.abs(self.qdot) > self._runaway_speed).any()
-        bad_acceleration = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
-        return not state_finite or runaway or bad_acceleration
+        return bool(runaway or (q < self._q_low).any() or (q > self._q_high).any())
 
     def step(self, action):
         action = validated_action(action, self.action_space.shape)
@@ -296,6 +333,15 @@ class ArmEnv(gym.Env):
         return self._renderer.render(self.data)
 
     def close(self):
+        """Release the rendering contexts; a later `render()` opens them again."""
         if self._renderer is not None:
             self._renderer.close()
-            self._renderer = None
+
+
+def _require_finite(**arrays) -> None:
+    """ValueError naming the first of `arrays` with a NaN or infinite entry."""
+    for name, values in arrays.items():
+        values = np.asarray(values, dtype=float)
+        if not np.isfinite(values).all():
+            bad = np.flatnonzero(~np.isfinite(values.reshape(-1)))
+            raise ValueError(f"{name} has non-finite entries at indices {bad.tolist()}")

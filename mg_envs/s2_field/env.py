@@ -141,8 +141,12 @@ class S2VectorFieldEnv(GoalEnv):
             raise ValueError(f"start must be one of {STARTS}, got {start!r}")
         check_render_mode(render_mode, self.metadata["render_modes"])
         check_image_size(width, height)  # the sphere scene's offscreen buffer grows to fit
-        if not (dt > 0 and max_speed > 0 and success_tolerance > 0 and start_noise >= 0):
-            raise ValueError("dt, max_speed and success_tolerance must be positive and start_noise >= 0")
+        finite = all(math.isfinite(value) for value in (dt, max_speed, success_tolerance, start_noise))
+        if not (finite and dt > 0 and max_speed > 0 and success_tolerance > 0 and start_noise >= 0):
+            raise ValueError(
+                "dt, max_speed and success_tolerance must be finite and positive and start_noise finite and >= 0, "
+                f"got dt={dt}, max_speed={max_speed}, success_tolerance={success_tolerance}, start_noise={start_noise}"
+            )
         self.goal = unit_vector(goal, "goal")
         self.demonstrations: SphereDemonstrations = self._demonstrations(shape, demonstrations, n_demos, n_points)
         self.shape = shape

@@ -34,7 +34,8 @@ class CEPAction(gym.Wrapper, gym.utils.RecordConstructorArgs):
         offset_range: metres of target offset for a unit action.
         max_metric_scale: the target metric is scaled within [1 / max, max].
         particles, steps, method: CEP's optimiser (see `OptimiserConfig`).
-        seed: seed of CEP's sampler (reset by `reset(seed=...)` when a seed is given).
+        seed: seed of CEP's sampler at the first reset; `reset(seed=s)` reseeds it with s, and
+            a reset without a seed continues its stream (each episode draws new CEP noise).
     """
 
     def __init__(
@@ -75,12 +76,14 @@ class CEPAction(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         obs, info = self.env.reset(seed=seed, options=options)
-        problem = reach_problem(self.env)
-        self._target = np.array(problem.target_position, dtype=float)
-        cep_seed = self.seed if seed is None else seed
-        self.controller = CEPReachController(problem, optimiser=self.optimiser, seed=cep_seed)
-        self._policy = ReachPolicy(self.controller, problem.max_acceleration)
-        self._base_energies = self.controller.energies
+        if self.controller is None:
+            problem = reach_problem(self.env)
+            self._target = np.array(problem.target_position, dtype=float)
+            self.controller = CEPReachController(problem, optimiser=self.optimiser, seed=self.seed)
+            self._policy = ReachPolicy(self.controller, problem.max_acceleration)
+            self._base_energies = self.controller.energies
+        if seed is not None:
+            self.controller.generator.manual_seed(seed)
         self._obs = obs
         return obs, info
 

@@ -79,6 +79,47 @@ def test_sb3_env_checker_passes_without_warnings(env_id):
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
+def test_sb3_checker_needs_the_unwrapped_goal_env_as_for_fetchreach(env_id):
+    """SB3 2.9.2's check_env calls compute_reward on the env it is given, and gymnasium 1.x
+    wrappers (the TimeLimit of gym.make) do not forward it: it fails the same way on
+    gymnasium-robotics' FetchReach-v4 (whose unwrapped env then fails SB3's float-reward check,
+    which mg's envs pass). Check the unwrapped env, as the test above does. When SB3 fixes
+    this, this test fails: drop the note in the README then."""
+    with pytest.raises(AttributeError, match="'TimeLimit' object has no attribute 'compute_reward'"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sb3_check_env(gym.make(env_id, disable_env_checker=True), warn=True)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_long_random_rollouts_stay_inside_the_observation_space(env_id):
+    """gymnasium's passive checker looks only at the first step; MuJoCo's soft joint limits once
+    put ~9 % of CageReach's random-action observations outside its space."""
+    env = gym.make(env_id)
+    obs, _ = env.reset(seed=0)
+    env.action_space.seed(0)
+    outside = 0
+    for _ in range(4000):
+        outside += not env.observation_space.contains(obs)
+        obs, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            outside += not env.observation_space.contains(obs)
+            obs, _ = env.reset()
+    assert outside == 0
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_torchrl_rollout_stays_inside_the_specs(env_id):
+    from torchrl.envs import GymEnv
+
+    env = GymEnv(env_id)
+    env.set_seed(0)
+    rollout = env.rollout(400, break_when_any_done=False)
+    assert env.full_observation_spec.is_in(rollout["next"].select(*env.full_observation_spec.keys(True, True)))
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
 def test_same_seed_gives_identical_rollouts(env_id):
     first, second = gym.make(env_id), gym.make(env_id)
     assert_same_trace(rollout(first, seed=7), rollout(second, seed=7))

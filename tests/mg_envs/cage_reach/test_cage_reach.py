@@ -8,7 +8,7 @@ import pytest
 
 from mg_envs.cage_reach import scene_generator as cage_scenes
 from mg_envs.cage_reach.env import HOME, START_SPREAD, CageReachEnv
-from mg_envs.cage_reach.scenes import BUNDLED_SCENES, SceneError, load_scene
+from mg_envs.cage_reach.scenes import BUNDLED_SCENES, SceneError, load_scene, reach_sphere
 from mg_envs.robots import load_robot
 
 
@@ -179,11 +179,33 @@ def test_user_scene_from_a_json_file(tmp_path):
         ({"obstacles": [], "target": {"position": [0.5, 0, "x"]}}, "target.position"),
         ({"obstacles": [], "target": {"position": [0.5, 0, 0.5]}, "walls": []}, "unknown keys"),
         ({"obstacles": [], "target": {"position": [5.0, 0, 0.5]}}, "out of reach"),
+        ({"obstacles": [], "target": {"position": [1.25, 0, 0.5]}}, r"out of reach: 1.258 m .* reaches 0.946 m"),
+        ({"obstacles": [], "target": {"position": [0.5, 0, -0.05]}}, "not above the floor"),
+        (
+            {"obstacles": [{"center": [0.5, 0.05, 0.5], "radius": 0.1}], "target": {"position": [0.5, 0, 0.5]}},
+            r"inside obstacles\[0\]",
+        ),
     ],
 )
 def test_bad_scenes_are_rejected_with_a_clear_error(scene, message):
     with pytest.raises(ValueError, match=message):
         CageReachEnv(scene=scene)
+
+
+def test_numpy_scalars_are_numbers_in_a_scene():
+    obstacle = {"center": [0.4, 0.3, 1.0], "radius": np.float32(0.05)}
+    scene = {"obstacles": [obstacle], "target": {"position": [0.5, 0, 0.5]}}
+    assert load_scene(scene).obstacles[0].radius == pytest.approx(0.05)
+    scene["obstacles"][0]["radius"] = np.True_
+    with pytest.raises(SceneError, match="radius must be a positive number"):
+        load_scene(scene)
+
+
+def test_the_reach_sphere_is_the_straight_arm_from_the_shoulder():
+    shoulder, reach = reach_sphere(load_robot("iiwa14"))
+    np.testing.assert_allclose(shoulder, [0, 0, 0.36], atol=1e-12)  # public iiwa 14 link lengths
+    assert reach == pytest.approx(0.42 + 0.40 + 0.126)
+    assert CageReachEnv(scene={"obstacles": [], "target": {"position": [0.0, 0.0, 0.36 + 0.94]}}).scene
 
 
 def test_bad_json_file_is_rejected(tmp_path):

@@ -125,6 +125,14 @@ def test_bad_arguments_are_rejected():
         S2VectorFieldEnv(render_mode="rgb_array", height=0)
 
 
+@pytest.mark.parametrize("argument", ["max_speed", "start_noise", "dt", "success_tolerance"])
+@pytest.mark.parametrize("value", [np.inf, np.nan])
+def test_non_finite_numbers_are_rejected(argument, value):
+    """inf used to pass the checks and give NaN observations at reset or at the first step."""
+    with pytest.raises(ValueError, match=f"{argument}={value}"):
+        S2VectorFieldEnv(**{argument: value})
+
+
 def run_episode(env, policy, seed):
     obs, info = env.reset(seed=seed)
     start_distance, reached = info["distance"], False

@@ -26,6 +26,22 @@ def test_neutral_action_reproduces_plain_cep():
     np.testing.assert_array_equal(obs["observation"], plain_obs["observation"])
 
 
+def test_unseeded_resets_draw_new_cep_noise_and_seeded_ones_repeat_it():
+    """CEPAction reseeded CEP's sampler with its fixed seed at every unseeded reset, so every
+    episode reused the same CEP noise."""
+    wrapped = CEPAction(gym.make("mg/CageReach-v0", scene="one_obstacle"), inner_steps=3)
+    wrapped.reset(seed=5)
+    seeded = wrapped.controller.generator.get_state()
+    wrapped.step(np.zeros(4, dtype=np.float32))
+    wrapped.reset()
+    assert not np.array_equal(wrapped.controller.generator.get_state(), seeded)
+    first = wrapped.step(np.zeros(4, dtype=np.float32))[0]["observation"]
+    wrapped.reset()
+    assert not np.array_equal(wrapped.step(np.zeros(4, dtype=np.float32))[0]["observation"], first)
+    wrapped.reset(seed=5)
+    assert np.array_equal(wrapped.controller.generator.get_state(), seeded)
+
+
 def test_target_offset_moves_where_cep_goes():
     wrapped = CEPAction(gym.make("mg/CageReach-v0", scene="one_obstacle"), inner_steps=1, offset_range=0.1)
     wrapped.reset(seed=0)

@@ -5,10 +5,20 @@ it, stepping, state get/set, contact queries and rendering. A task subclasses it
 hooks `reset_model`, `_get_obs`, `_get_reward(action) -> (reward, terms)`, `evaluate()` and,
 where the task ends early, `_terminated(info)`.
 
-Actions are normalised to [-1, 1] per joint. They are joint accelerations (`control=
-"acceleration"`, scaled by `max_joint_acceleration`) or joint velocities (`control="velocity"`,
-scaled by the robot's velocity limits, reached within one control step). Either way the
-commanded acceleration a* is executed by computed torque from MuJoCo's model,
+The robot's joints form named groups, each with its own controller, and the action is one
+flat Box in [-1, 1] whose named parts `action_slices` are the groups' actions (the pattern of
+ManiSkill's combined controllers):
+
+- `"arm"` (`Robot.arm_joint_names`): one entry per joint, driven by computed torque (below);
+- `"gripper"` (`Robot.tool_joint_names`, with `tool_control="position"`): one entry, the
+  target opening of the tool's position servo, -1 closed to +1 fully open (the servo's
+  ctrlrange); the servo's gain and force limit are its MJCF actuator's (`assets/gripper.xml`:
+  kp 200 N/m, 40 N). With `tool_control=None` a tool keeps the servo target it has.
+
+Arm actions are joint accelerations (`control="acceleration"`, scaled by
+`max_joint_acceleration`) or joint velocities (`control="velocity"`, scaled by the robot's
+velocity limits, reached within one control step). Either way the commanded acceleration a*
+is executed by computed torque from MuJoCo's model,
 
     tau = M(q) a* + c(q, qdot) - tau_passive(q, qdot),     clipped to the torque limits,
 
@@ -41,6 +51,7 @@ from mg_envs.core.validation import validated_action
 from mg_envs.robots import Robot
 
 CONTROL_MODES = ("acceleration", "velocity")
+TOOL_CONTROL_MODES = (None, "position")
 DIVERGENCE_VELOCITY_FACTOR = 10.0
 JOINT_LIMIT_MARGIN = 0.1  # rad beyond its range (MuJoCo's limits are soft) at which a joint counts as diverged
 SIMULATION_WARNINGS = (
@@ -58,7 +69,9 @@ class ArmEnv(gym.Env):
         model: the compiled scene that contains the robot's joints and motors (same names).
         control: "acceleration" or "velocity".
         control_dt: seconds per env step; a multiple of the model's timestep.
-        max_joint_acceleration: rad/s^2 for a unit action in acceleration control.
+        max_joint_acceleration: rad/s^2 for a unit action in acceleration control (scalar or
+            one per arm joint).
+        tool_control: None, or "position" for a `"gripper"` group driving the tool's servo.
         render_mode: None, "rgb_array" or "human".
         width, height: rendered image size in pixels.
         camera: free-camera pose overrides (keys of `rendering.DEFAULT_CAMERA`).
@@ -78,9 +91,14 @@ class ArmEnv(gym.Env):
         width: int = 480,
         height: int = 480,
         camera: dict | None = None,
+        tool_control: str | None = None,
     ):
         if control not in CONTROL_MODES:
             raise ValueError(f"control must be one of {CONTROL_MODES}, got {control!r}")
+        if tool_control not in TOOL_CONTROL_MODES:
+            raise ValueError(f"tool_control must be one of {TOOL_CONTROL_MODES}, got {tool_control!r}")
+        if tool_control is not None and not robot.tool_joint_names:
+            raise ValueError(f"tool_control={tool_control!r}, but robot {robot.name!r} has no tool")
         check_render_mode(render_mode, self.metadata["render_modes"])
         check_image_size(width, height, model.vis.global_.offwidth, model.vis.global_.offheight)
         substeps = control_dt / model.opt.timestep
@@ -92,26 +110,37 @@ class ArmEnv(gym.Env):
         self.control = control
         self.control_dt = float(control_dt)
         self.substeps = int(round(substeps))
-        self.max_joint_acceleration = np.broadcast_to(np.asarray(max_joint_acceleration, float), (robot.nv,)).copy()
+        self.n_arm = len(robot.arm_joint_names)
+        self.max_joint_acceleration = np.broadcast_to(np.asarray(max_joint_acceleration, float), (self.n_arm,)).copy()
         if not np.all((self.max_joint_acceleration > 0) & np.isfinite(self.max_joint_acceleration)):
             raise ValueError(f"max_joint_acceleration must be positive and finite, got {max_joint_acceleration}")
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.control_dt))}
         self._renderer = SceneRenderer(model, width, height, render_mode, camera) if render_mode else None
 
-        self.qpos_ids = self._joint_addresses(model.jnt_qposadr)
+        self.qpos_ids = self._joint_addresses(model.jnt_qposadr)  # every robot joint, arm then tool
         self.dof_ids = self._joint_addresses(model.jnt_dofadr)
-        self.actuator_ids = self._robot_actuators()
+        self.arm_qpos_ids, self.arm_dof_ids = self.qpos_ids[: self.n_arm], self.dof_ids[: self.n_arm]
+        self.actuator_ids = self._arm_motors()  # one motor per arm joint, in joint order
+        self.tool_control = tool_control
+        self._tool_servo = self._tool_servo_actuator() if tool_control else None
         self.robot_geoms = self._robot_geoms()
         self._robot_geom_mask = self.geom_mask(self.robot_geoms)
         self._runaway_speed = DIVERGENCE_VELOCITY_FACTOR * robot.velocity_limits
         self._q_low, self._q_high = robot.q_lower - JOINT_LIMIT_MARGIN, robot.q_upper + JOINT_LIMIT_MARGIN
+        self._arm_velocity_limits = robot.velocity_limits[: self.n_arm]
+        self._arm_torque_limits = robot.torque_limits[: self.n_arm]
+        self._arm_q_lower, self._arm_q_upper = robot.q_lower[: self.n_arm], robot.q_upper[: self.n_arm]
         self._braking = 2.0 * self.max_joint_acceleration
         self._acc_command = np.zeros(model.nv)
         self._torque = np.zeros(model.nv)
         self._no_contacts = np.zeros((0, 2), dtype=int)
         self._step_contacts = self._no_contacts
-        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(robot.nv,), dtype=np.float32)
+        self.action_slices = {"arm": slice(0, self.n_arm)}
+        if tool_control:
+            self.action_slices["gripper"] = slice(self.n_arm, self.n_arm + 1)
+        size = sum(part.stop - part.start for part in self.action_slices.values())
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(size,), dtype=np.float32)
 
     # --- mapping the robot into the scene ---------------------------------------------------
     def _joint_addresses(self, addresses: np.ndarray) -> np.ndarray:
@@ -120,12 +149,30 @@ class ArmEnv(gym.Env):
             raise ValueError(f"the scene lacks some of the joints {self.robot.joint_names}")
         return addresses[ids].copy()
 
-    def _robot_actuators(self) -> np.ndarray:
-        by_dof = {self.model.jnt_dofadr[self.model.actuator_trnid[a, 0]]: a for a in range(self.model.nu)}
-        missing = [n for n, dof in zip(self.robot.joint_names, self.dof_ids) if dof not in by_dof]
+    def _actuators_by_dof(self) -> dict[int, int]:
+        model = self.model
+        return {model.jnt_dofadr[model.actuator_trnid[a, 0]]: a for a in range(model.nu)}
+
+    def _arm_motors(self) -> np.ndarray:
+        """The motor (a direct force actuator) of each arm joint, for the computed torque."""
+        by_dof = self._actuators_by_dof()
+        arm_joints = self.robot.arm_joint_names
+        missing = [n for n, dof in zip(arm_joints, self.arm_dof_ids) if dof not in by_dof]
         if missing:
             raise ValueError(f"the scene has no motor on joints {missing}")
-        return np.asarray([by_dof[dof] for dof in self.dof_ids])
+        motors = np.asarray([by_dof[dof] for dof in self.arm_dof_ids])
+        servos = [arm_joints[i] for i, a in enumerate(motors) if self.model.actuator_biastype[a]]
+        if servos:
+            raise ValueError(f"arm joints {servos} have servos, not motors: computed torque needs motors")
+        return motors
+
+    def _tool_servo_actuator(self) -> int:
+        """The tool's one position servo (e.g. the gripper's `fingers`)."""
+        by_dof = self._actuators_by_dof()
+        servos = [by_dof[dof] for dof in self.dof_ids[self.n_arm :] if dof in by_dof]
+        if len(servos) != 1 or self.model.actuator_biastype[servos[0]] != mujoco.mjtBias.mjBIAS_AFFINE:
+            raise ValueError(f"tool_control='position' needs one position servo on the tool, found actuators {servos}")
+        return servos[0]
 
     def _robot_geoms(self) -> np.ndarray:
         """Collision geoms on the robot's bodies (the bodies that its joints move, and its base)."""
@@ -232,16 +279,22 @@ class ArmEnv(gym.Env):
 
     # --- stepping --------------------------------------------------------------------------
     def _commanded_acceleration(self, action: np.ndarray) -> np.ndarray:
-        """Joint accelerations a* for a normalised action: the next velocity within the velocity
-        limits and within sqrt(2 a d) towards each joint limit, d the distance left to it."""
-        vmax, q, qdot = self.robot.velocity_limits, self.q, self.qdot
+        """Arm joint accelerations a* for a normalised arm action: the next velocity within the
+        velocity limits and within sqrt(2 a d) towards each joint limit, d the distance left to it."""
+        vmax = self._arm_velocity_limits
+        q, qdot = self.data.qpos[self.arm_qpos_ids], self.data.qvel[self.arm_dof_ids]
         if self.control == "acceleration":
             acc = action * self.max_joint_acceleration
         else:
             acc = (action * vmax - qdot) / self.control_dt
-        up = np.minimum(vmax, np.sqrt(self._braking * np.maximum(self.robot.q_upper - q, 0.0)))
-        down = np.minimum(vmax, np.sqrt(self._braking * np.maximum(q - self.robot.q_lower, 0.0)))
+        up = np.minimum(vmax, np.sqrt(self._braking * np.maximum(self._arm_q_upper - q, 0.0)))
+        down = np.minimum(vmax, np.sqrt(self._braking * np.maximum(q - self._arm_q_lower, 0.0)))
         return np.minimum(np.maximum(acc, (-down - qdot) / self.control_dt), (up - qdot) / self.control_dt)
+
+    def _command_tool(self, action: float) -> None:
+        """The gripper's servo target: -1 its lowest ctrl (closed), +1 its highest (open)."""
+        low, high = self.model.actuator_ctrlrange[self._tool_servo]
+        self.data.ctrl[self._tool_servo] = low + 0.5 * (action + 1.0) * (high - low)
 
     def _apply_computed_torque(self) -> None:
         """tau = M a* + c - tau_passive on the robot's motors (after mj_step1), a* the
@@ -249,15 +302,17 @@ class ArmEnv(gym.Env):
         torque = self._torque
         mujoco.mj_mulM(self.model, self.data, torque, self._acc_command)
         torque += self.data.qfrc_bias - self.data.qfrc_passive
-        limits = self.robot.torque_limits
-        self.data.ctrl[self.actuator_ids] = np.minimum(np.maximum(torque[self.dof_ids], -limits), limits)
+        limits = self._arm_torque_limits
+        self.data.ctrl[self.actuator_ids] = np.minimum(np.maximum(torque[self.arm_dof_ids], -limits), limits)
 
     def do_simulation(self, action: np.ndarray) -> bool:
         """Run one control step; returns False (and restores the state) if it diverged."""
         before = self.get_state()
         for warning in SIMULATION_WARNINGS:  # counted afresh each step: MuJoCo keeps them until a reset
             self.data.warning[warning].number = 0
-        self._acc_command[self.dof_ids] = self._commanded_acceleration(action)  # other dofs stay 0
+        self._acc_command[self.arm_dof_ids] = self._commanded_acceleration(action[self.action_slices["arm"]])
+        if self.tool_control:
+            self._command_tool(float(action[self.action_slices["gripper"]][0]))  # other dofs' a* stay 0
         touching = []
         for _ in range(self.substeps):
             mujoco.mj_step1(self.model, self.data)  # collision detection for the current state

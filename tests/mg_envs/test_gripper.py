@@ -1,10 +1,13 @@
 """The parallel-jaw gripper on the 7-DoF arm grasps: in MuJoCo it picks a 4 cm, 0.1 kg cube off a
-table, lifts it 10 cm, swings it round the base and holds it, the cube hanging from the pads."""
+table, lifts it 10 cm, swings it round the base and holds it, the cube hanging from the pads;
+and ArmEnv's joint groups (arm by computed torque, gripper by its servo) close on it and lift it."""
 
+import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
 
+from mg_envs.core import ArmEnv
 from mg_envs.robots import load_robot
 
 TIMESTEP = 0.002
@@ -132,3 +135,73 @@ def test_the_open_gripper_leaves_the_cube_on_the_table():
     np.testing.assert_allclose(height[-1], BOX_HALF, atol=2e-3)
     assert np.linalg.norm(in_tcp[-1]) > 0.1
     np.testing.assert_allclose(fingers[-1], 0.04, atol=1e-4)
+
+
+class GraspEnv(ArmEnv):
+    """The arm with the gripper over the cube of `grasp_scene`, through ArmEnv's joint groups:
+    arm joint velocities by computed torque, the gripper by its position servo."""
+
+    def __init__(self):
+        robot = load_robot("iiwa14_gripper")
+        self.q_start = np.concatenate([Q_GRASP, [0.04, 0.04]])
+        model, self.table_top = grasp_scene(robot, self.q_start)
+        super().__init__(robot, model, control="velocity", control_dt=0.004, tool_control="position")
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (2 * robot.nv,), np.float64)
+
+    def reset_model(self):
+        self.set_robot_state(self.q_start)
+        self.data.ctrl[self._tool_servo] = 0.04  # open
+
+    def _get_obs(self):
+        return np.concatenate([self.q, self.qdot])
+
+    def _get_reward(self, action):
+        return 0.0, {}
+
+    def evaluate(self):
+        return {"success": False}
+
+    def cube_height(self) -> float:
+        return float(self.data.body("box").xpos[2] - self.table_top)
+
+
+def grasp_and_lift(gripper_action: float):
+    """Close (-1) or open (+1) the gripper for 0.5 s, then drive the arm to the lifted
+    configuration by joint-velocity actions for 1.5 s; returns the env and the cube's heights."""
+    env = GraspEnv()
+    env.reset(seed=0)
+    q_lift = lifted_configuration(env.robot, env.q_start, LIFT)[:7]
+    heights = []
+    for step in range(int(2.0 / env.control_dt)):
+        arm = np.zeros(7)
+        if step * env.control_dt >= CLOSE_S:
+            arm = np.clip(2.0 * (q_lift - env.q[:7]) / env.robot.velocity_limits[:7], -0.2, 0.2)
+        _, _, terminated, _, info = env.step(np.r_[arm, gripper_action].astype(np.float32))
+        assert not terminated and not info["diverged"]
+        heights.append(env.cube_height())
+    return env, np.asarray(heights)
+
+
+def test_arm_env_joint_groups_close_the_gripper_on_the_cube_and_lift_it():
+    env, heights = grasp_and_lift(gripper_action=-1.0)
+    assert env.action_space.shape == (8,) and env.action_slices == {"arm": slice(0, 7), "gripper": slice(7, 8)}
+    np.testing.assert_allclose(env.q[7:], BOX_HALF, atol=1e-3)  # the pads on the cube's faces
+    assert heights[-1] > BOX_HALF + LIFT - 0.01  # lifted with the tcp
+    in_tcp = env.data.site(env.robot.ee_frame).xmat.reshape(3, 3).T @ (
+        env.data.body("box").xpos - env.data.site(env.robot.ee_frame).xpos
+    )
+    np.testing.assert_allclose(in_tcp, [0, 0, 0.005], atol=3e-3)  # still centred between the pads
+
+
+def test_arm_env_with_an_open_gripper_leaves_the_cube_on_the_table():
+    env, heights = grasp_and_lift(gripper_action=1.0)
+    np.testing.assert_allclose(heights[-1], BOX_HALF, atol=2e-3)
+    np.testing.assert_allclose(env.q[7:], 0.04, atol=1e-3)
+
+
+def test_tool_control_needs_a_tool_and_the_arm_needs_motors():
+    robot = load_robot("iiwa14")
+    with pytest.raises(ValueError, match="has no tool"):
+        ArmEnv(robot, robot.mj_spec.compile(), "velocity", 0.002, tool_control="position")
+    with pytest.raises(ValueError, match="tool_control must be one of"):
+        ArmEnv(load_robot("iiwa14_gripper"), robot.mj_spec.compile(), "velocity", 0.002, tool_control="torque")

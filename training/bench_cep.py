@@ -26,8 +26,8 @@ from tqdm import tqdm
 import mg_envs  # noqa: F401
 from mg_policies.arm.reach import reach_problem
 from mg_policies.baselines import apf_policy, rmp_policy
-from mg_policies.cep.optimizer import OptimiserConfig
 from mg_policies.cep.reach import CEPReachController, cep_policy
+from mg_policies.common.sampling import OptimiserConfig
 
 BASELINES = {"rmp": rmp_policy, "apf": apf_policy}
 WARMUP = 20

@@ -19,7 +19,7 @@ from mg_policies.arm.reach import ReachController, ReachPolicy, ReachProblem, re
 from mg_policies.arm.task_maps import arm_state, obstacle_pairs, orientation_error, pair_projection, sphere_reach
 from mg_policies.cep import leaves
 from mg_policies.cep.composition import ComposedEnergy
-from mg_policies.cep.optimizer import OptimiserConfig, optimise
+from mg_policies.common.sampling import OptimiserConfig, optimise
 
 
 @dataclass(frozen=True)

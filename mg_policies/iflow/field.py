@@ -28,7 +28,7 @@ import math
 import torch
 from torch import nn
 
-from mg_policies.iflow._nets import TanhMLP
+from mg_policies.common.lipschitz import TanhMLP
 from mg_policies.iflow.charts import Chart
 from mg_policies.iflow.flows import Flow
 

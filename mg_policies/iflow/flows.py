@@ -19,7 +19,7 @@ import math
 import torch
 from torch import nn
 
-from mg_policies.iflow._nets import TanhMLP
+from mg_policies.common.lipschitz import TanhMLP
 from mg_policies.iflow.charts import Chart
 
 MAX_INVERSE_ITERATIONS = 2000
@@ -38,7 +38,7 @@ class BoundedFlow(nn.Module):
     """z = f(x̂): K forward-Euler steps x ← x + h(x)/K of h = α·ψ̃ over t ∈ [0, 1] (Eqs. 3.24, 3.26).
 
     ψ̃(x) = ψ(x) − ψ(0), ψ = c·N with N a tanh MLP scaled by a certified bound of the product
-    of its spectral norms (``_nets``), so Lip(ψ) ≤ c for any weights; ψ̃(0) = 0 makes every
+    of its spectral norms (``mg_policies.common.lipschitz``), so Lip(ψ) ≤ c for any weights; ψ̃(0) = 0 makes every
     step, hence f, fix the origin. The Jacobian follows Eq. 3.25 discretised the
     same way: J ← (I + J_h(x)/K)·J with J_h = α J_ψ + ψ̃ ∇αᵀ.
 

@@ -18,7 +18,6 @@ name, goal ...); ``torch.load(path, weights_only=True)`` reads them.
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -30,11 +29,13 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
+from mg_policies.common.checkpoints import load_payload, plain_data, save_payload
 from mg_policies.iflow.charts import Chart, chart_from_config
 from mg_policies.iflow.field import MLPVectorField, StableVectorField
 from mg_policies.iflow.flows import flow_from_config
 
 OPTIMIZERS = {"adam": torch.optim.Adam, "adamax": torch.optim.Adamax}
+CHECKPOINT_KIND = "iflow-field"
 
 
 @dataclass
@@ -171,20 +172,17 @@ def field_from_config(config: dict) -> StableVectorField | MLPVectorField:
 
 def save_checkpoint(path: str | Path, field: StableVectorField | MLPVectorField, config: dict | None = None) -> None:
     """Write field config, state_dict, dtype and the caller's plain ``config`` dict to ``path``
-    (its folder is created if missing)."""
+    (its folder is created if missing; `mg_policies.common.checkpoints`)."""
     config = {} if config is None else config
-    try:
-        json.dumps([field.config, config])
-    except TypeError as error:
-        raise TypeError(f"checkpoint configs must be plain JSON-like data: {error}") from None
+    plain_data([field.config, config], "checkpoint configs")
     dtype = str(next(field.parameters()).dtype).removeprefix("torch.")
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    torch.save({"field": field.config, "dtype": dtype, "state_dict": field.state_dict(), "config": config}, path)
+    payload = {"field": field.config, "dtype": dtype, "state_dict": field.state_dict(), "config": config}
+    save_payload(path, CHECKPOINT_KIND, payload)
 
 
 def load_checkpoint(path: str | Path) -> tuple[StableVectorField | MLPVectorField, dict]:
     """(field, config) from a ``save_checkpoint`` file, loaded with ``weights_only=True``."""
-    payload = torch.load(path, weights_only=True)
+    payload = load_payload(path, CHECKPOINT_KIND)
     field = field_from_config(payload["field"]).to(getattr(torch, payload["dtype"]))
     field.load_state_dict(payload["state_dict"])
     return field, payload["config"]

@@ -3,10 +3,9 @@
 The agent outputs psi, a normalised Box in [-1, 1]^4 with named slices: `target_offset`
 (3, scaled to +-`offset_range` metres around the scene's target) and `metric_scale` (1, a
 log-scale factor on the target leaf's metric, exp(psi * ln(max_metric_scale))). For each agent
-step the wrapper runs CEP for `inner_steps` env steps with those parameters; the obstacle,
-joint-limit and joint-velocity energies stay as fixed priors, so whatever the agent asks, the
-arm only moves where CEP's hard energies allow. Rewards of the inner steps are summed (so
-the reward is no longer `compute_reward` of one step: use it for on-policy RL, not HER).
+step the wrapper runs CEP for `inner_steps` env steps with those parameters
+(`mg_policies.common.macro_step`); the obstacle, joint-limit and joint-velocity energies stay as
+fixed priors, so whatever the agent asks, the arm only moves where CEP's hard energies allow.
 """
 
 from __future__ import annotations
@@ -17,15 +16,15 @@ import math
 import gymnasium as gym
 import numpy as np
 
-from mg_envs.core.validation import validated_action
 from mg_policies.arm.reach import ReachPolicy, reach_problem
-from mg_policies.cep.optimizer import OptimiserConfig
 from mg_policies.cep.reach import CEPReachController
+from mg_policies.common.macro_step import MacroStepWrapper
+from mg_policies.common.sampling import OptimiserConfig
 
 ACTION_SLICES = {"target_offset": slice(0, 3), "metric_scale": slice(3, 4)}
 
 
-class CEPAction(gym.Wrapper, gym.utils.RecordConstructorArgs):
+class CEPAction(MacroStepWrapper):
     """CEP parameters as the action of a `mg/CageReach-v0` env.
 
     Args:
@@ -49,9 +48,7 @@ class CEPAction(gym.Wrapper, gym.utils.RecordConstructorArgs):
         method: str = "cem",
         seed: int = 0,
     ):
-        gym.utils.RecordConstructorArgs.__init__(
-            self,
-            inner_steps=inner_steps,
+        spec = dict(
             offset_range=offset_range,
             max_metric_scale=max_metric_scale,
             particles=particles,
@@ -59,23 +56,21 @@ class CEPAction(gym.Wrapper, gym.utils.RecordConstructorArgs):
             method=method,
             seed=seed,
         )
-        gym.Wrapper.__init__(self, env)
+        super().__init__(env, gym.spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32), inner_steps, spec)
         inner = env.unwrapped
         if not (hasattr(inner, "scene") and hasattr(inner, "robot") and hasattr(inner, "goal")):
             raise TypeError(f"CEPAction needs a CageReach env (scene, robot, goal); got {type(inner).__name__}")
         if not isinstance(env.action_space, gym.spaces.Box) or env.action_space.shape != (inner.robot.nv,):
             raise TypeError(f"CEPAction needs a Box action space of joint accelerations, got {env.action_space}")
-        if inner_steps < 1 or offset_range <= 0 or max_metric_scale < 1:
-            raise ValueError("inner_steps >= 1, offset_range > 0 and max_metric_scale >= 1 are required")
-        self.inner_steps, self.offset_range = inner_steps, offset_range
+        if offset_range <= 0 or max_metric_scale < 1:
+            raise ValueError("offset_range > 0 and max_metric_scale >= 1 are required")
+        self.offset_range = offset_range
         self.log_metric_range = math.log(max_metric_scale)
         self.optimiser = OptimiserConfig(particles=particles, steps=steps, method=method)
         self.seed = seed
-        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
         self.controller: CEPReachController | None = None
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        obs, info = self.env.reset(seed=seed, options=options)
+    def on_reset(self, seed: int | None) -> None:
         if self.controller is None:
             problem = reach_problem(self.env)
             self._target = np.array(problem.target_position, dtype=float)
@@ -84,8 +79,6 @@ class CEPAction(gym.Wrapper, gym.utils.RecordConstructorArgs):
             self._base_energies = self.controller.energies
         if seed is not None:
             self.controller.generator.manual_seed(seed)
-        self._obs = obs
-        return obs, info
 
     def condition(self, action: np.ndarray) -> None:
         """Set CEP's target and target metric from the agent's action (Eq. 4.33)."""
@@ -96,15 +89,5 @@ class CEPAction(gym.Wrapper, gym.utils.RecordConstructorArgs):
             self._base_energies, target_metric=self._base_energies.target_metric * scale
         )
 
-    def step(self, action):
-        if self.controller is None:
-            raise RuntimeError("call reset() before step()")
-        action = validated_action(action, self.action_space.shape)
-        self.condition(np.clip(action, -1.0, 1.0))
-        total, terminated, truncated, info = 0.0, False, False, {}
-        for _ in range(self.inner_steps):
-            self._obs, reward, terminated, truncated, info = self.env.step(self._policy(self._obs))
-            total += float(reward)
-            if terminated or truncated:
-                break
-        return self._obs, total, terminated, truncated, info
+    def inner_action(self, obs) -> np.ndarray:
+        return self._policy(obs)

@@ -12,8 +12,8 @@ from mg_envs.robots import load_robot
 from mg_policies.arm.task_maps import arm_state, orientation_error
 from mg_policies.cep import leaves
 from mg_policies.cep.composition import ComposedEnergy
-from mg_policies.cep.optimizer import OptimiserConfig, optimise
 from mg_policies.cep.reach import cep_policy
+from mg_policies.common.sampling import OptimiserConfig, optimise
 
 DT = 0.05
 RNG = np.random.default_rng(0)

@@ -5,8 +5,8 @@ import math
 import pytest
 import torch
 
+from mg_policies.common.lipschitz import spectral_bound
 from mg_policies.iflow import BoundedFlow, CouplingFlow, KernelCouplingFlow, S2Chart, StableVectorField
-from mg_policies.iflow._nets import spectral_bound
 
 
 def bounded(chart, **kw):

@@ -16,7 +16,7 @@ ENV_ID = "mg/S2VectorField-v0"
 
 
 def make(**kwargs):
-    return IFlowGoal(gym.make(ENV_ID), latent_field, **kwargs)
+    return IFlowGoal(gym.make(ENV_ID), **kwargs)  # no checkpoint: the latent field
 
 
 def test_spaces_and_recorded_arguments():
@@ -97,6 +97,30 @@ class WrongActionEnv(gym.Env):
 
 def test_unsuitable_inner_envs_raise_type_error():
     with pytest.raises(TypeError, match="Dict observation"):
-        IFlowGoal(gym.make("Pendulum-v1"), latent_field)
+        IFlowGoal(gym.make("Pendulum-v1"))
     with pytest.raises(TypeError, match="Box\\(3,\\) action"):
-        IFlowGoal(WrongActionEnv(), latent_field)
+        IFlowGoal(WrongActionEnv())
+
+
+def test_a_callable_is_no_checkpoint():
+    with pytest.raises(TypeError, match="checkpoint must be the path of a save_checkpoint file"):
+        IFlowGoal(gym.make(ENV_ID), checkpoint=latent_field)
+
+
+def test_a_fitted_field_from_its_checkpoint_drives_the_point_as_field_policy_does(tmp_path):
+    from mg_policies.iflow import BoundedFlow, S2Chart, StableVectorField, save_checkpoint
+
+    field = StableVectorField(S2Chart(), BoundedFlow(S2Chart(), steps=2, hidden=16)).to(torch.float32)
+    path = tmp_path / "field.pt"
+    save_checkpoint(path, field)
+    wrapped = IFlowGoal(gym.make(ENV_ID), checkpoint=path, inner_steps=4)
+    plain = gym.make(ENV_ID)
+    policy = FieldPolicy(field.velocity, plain, dtype=torch.float32)
+    obs_w, _ = wrapped.reset(seed=2)
+    obs_p, _ = plain.reset(seed=2)
+    for _ in range(5):
+        obs_w, *_ = wrapped.step(np.zeros(2, dtype=np.float32))
+        for _ in range(4):
+            obs_p, *_ = plain.step(policy(obs_p))
+    np.testing.assert_array_equal(obs_w["observation"], obs_p["observation"])
+    assert wrapped.spec.additional_wrappers[-1].kwargs["checkpoint"] == str(path)

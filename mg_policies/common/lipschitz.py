@@ -1,4 +1,5 @@
-"""Tanh MLPs with an analytic input Jacobian and, optionally, a certified Lipschitz bound.
+"""Lipschitz-bounded networks: tanh MLPs with an analytic input Jacobian and, optionally, a
+certified Lipschitz bound (the bounded flows of `mg_policies.iflow` are built from them).
 
 With ``lipschitz=True`` the output layer is divided by max(1, Πᵢ s(Wᵢ)), s(W) the
 Schatten-2ᵏ norm (Σⱼ σⱼ^p)^{1/p}, p = 2ᵏ, an upper bound of the spectral norm σ₁ for ANY W

@@ -1,4 +1,5 @@
-"""Sampling optimisers of Composable Energy Policies (thesis Alg. 6, Eqs. 4.17-4.19).
+"""Sampling optimisers: the cross-entropy method and reward-weighted regression of Composable
+Energy Policies (thesis Alg. 6, Eqs. 4.17-4.19), for any batched score over a box.
 
 `optimise` maximises a batched score over a box by sampling particles from a diagonal
 Gaussian, refitting it to the best particles by the cross-entropy method (Eq. 4.17) or to all

@@ -1,0 +1,81 @@
+"""`MacroStepWrapper`: the base of every wrapper whose action is a structured policy's
+parameters (thesis Sec. 4.4): one agent step conditions the policy once, then the policy drives
+the env for `inner_steps` env steps.
+
+A subclass gives its normalised action space and fills three hooks: `condition(action)` (take
+the agent's action, clipped into the space, once per agent step), `inner_action(obs)` (the
+structured policy's env action) and optionally `on_reset(seed)` and `step_info(info)`. The
+rewards of the inner steps are summed (so the reward is no longer `compute_reward` of one env
+step: use it for on-policy RL, not HER); the agent step ends early when an inner step ends the
+episode.
+
+The wrapper's constructor keywords are its spec (gymnasium's `RecordConstructorArgs`): they must
+be JSON data, with no callables, tensors or dtypes, so that `env.spec` serialises
+(`env.spec.to_json()`) and `gymnasium.make(env.spec)` rebuilds the same wrapper.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from mg_envs.core.validation import validated_action
+from mg_policies.common.checkpoints import plain_data
+
+
+class MacroStepWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """`inner_steps` env steps of a structured policy per agent step (module docstring).
+
+    Args:
+        env: the env the structured policy drives.
+        action_space: the agent's action space, a bounded Box.
+        inner_steps: env steps per agent step.
+        spec: every other constructor keyword of the subclass, as JSON data.
+    """
+
+    def __init__(self, env: gym.Env, action_space: gym.spaces.Box, inner_steps: int, spec: dict[str, Any]):
+        plain_data(spec, f"{type(self).__name__}'s arguments")
+        gym.utils.RecordConstructorArgs.__init__(self, inner_steps=inner_steps, **spec)
+        gym.Wrapper.__init__(self, env)
+        if isinstance(inner_steps, bool) or not isinstance(inner_steps, int) or inner_steps < 1:
+            raise ValueError(f"inner_steps must be an integer >= 1, got {inner_steps!r}")
+        self.inner_steps = inner_steps
+        self.action_space = action_space
+        self._obs: Any = None
+
+    # --- hooks ---------------------------------------------------------------------------------
+    def condition(self, action: np.ndarray) -> None:
+        """Take the agent's action (validated and clipped into the action space)."""
+        raise NotImplementedError
+
+    def inner_action(self, obs: Any) -> np.ndarray:
+        """The structured policy's action for the inner env at observation `obs`."""
+        raise NotImplementedError
+
+    def on_reset(self, seed: int | None) -> None:
+        """Prepare the structured policy for a new episode (after the inner env's reset)."""
+
+    def step_info(self, info: dict[str, Any]) -> dict[str, Any]:
+        """The info of an agent step, from the last inner step's."""
+        return info
+
+    # --- the loop ------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        self._obs, info = self.env.reset(seed=seed, options=options)
+        self.on_reset(seed)
+        return self._obs, info
+
+    def step(self, action):
+        if self._obs is None:
+            raise RuntimeError("call reset() before step()")
+        action = validated_action(action, self.action_space.shape)
+        self.condition(np.clip(action, self.action_space.low, self.action_space.high))
+        total, terminated, truncated, info = 0.0, False, False, {}
+        for _ in range(self.inner_steps):
+            self._obs, reward, terminated, truncated, info = self.env.step(self.inner_action(self._obs))
+            total += float(reward)
+            if terminated or truncated:
+                break
+        return self._obs, total, terminated, truncated, self.step_info(info)

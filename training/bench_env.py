@@ -1,5 +1,6 @@
 """`mg bench env`: env steps per second under random actions, next to raw `mj_step` per second
-of the same MuJoCo model in the same run."""
+of the same MuJoCo model in the same run. `--peer`, timing against an env of another Python
+in turns, is training.bench_peer."""
 
 from __future__ import annotations
 
@@ -7,28 +8,27 @@ import copy
 import time
 
 import gymnasium as gym
-import mujoco
 from tqdm import tqdm
 
-from training.registry import mg_env_ids
+from training.peer_worker import timed_steps
+from training.registry import mg_env_ids  # imports mg_envs, which sets MUJOCO_GL before mujoco loads
+
+# mujoco is imported in the functions, after mg_envs: imported first, it would pick GLFW
+# rendering on a headless host for the whole process (seen as `mg record` failing after this).
 
 
 def env_steps_per_second(env: gym.Env, steps: int, seed: int) -> float:
     env.reset(seed=seed)
     env.action_space.seed(seed)
-    actions = [env.action_space.sample() for _ in range(steps)]
-    start = time.perf_counter()
-    for action in actions:
-        _, _, terminated, truncated, _ = env.step(action)
-        if terminated or truncated:
-            env.reset()
-    return steps / (time.perf_counter() - start)
+    return steps / timed_steps(env, steps)["seconds"]
 
 
 def raw_mj_steps_per_second(env: gym.Env, steps: int, seed: int) -> float:
     """mj_step calls per second of the env's model on a copy of its data, from the env's
     seeded start state, with the arm's motors holding it against gravity (constant torques,
     as the env's computed torque would at rest): bare physics in the states the env sees."""
+    import mujoco
+
     arm = env.unwrapped
     env.reset(seed=seed)
     model, data = arm.model, copy.copy(arm.data)
@@ -42,6 +42,8 @@ def raw_mj_steps_per_second(env: gym.Env, steps: int, seed: int) -> float:
 
 
 def bench_envs(steps: int = 2000, seed: int = 0, env_ids: list[str] | None = None) -> list[dict]:
+    import mujoco
+
     rows = []
     for env_id in tqdm(env_ids or mg_env_ids(), desc="bench env", unit="env"):
         env = gym.make(env_id, disable_env_checker=True)

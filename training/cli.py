@@ -61,9 +61,33 @@ def cmd_bench_env(args: argparse.Namespace) -> None:
 
     if args.envs is not None:
         registered_env_ids(args.envs)
+    if args.peer is not None:
+        return bench_env_against_peer(args)
+    for flag, value in (("--peer-python", args.peer_python), ("--rounds", args.rounds)):
+        if value is not None:
+            raise UsageError(f"{flag} needs --peer ENV_ID, the env to time against")
     meta = run_metadata(args.seed, steps=args.steps)  # the revision that runs, taken before the run
     rows = bench_envs(steps=args.steps, seed=args.seed, env_ids=args.envs)
     report("bench env", rows, meta, args.json)
+
+
+def bench_env_against_peer(args: argparse.Namespace) -> None:
+    from training.bench_peer import Peer, bench_against_peer, local_versions
+    from training.registry import mg_env_ids
+    from training.report import report, run_metadata
+
+    python = args.peer_python or sys.executable
+    rounds = args.rounds or 5
+    with Peer(python, args.peer, args.seed) as peer:  # a bad Python or id is a usage error here
+        meta = run_metadata(
+            args.seed,
+            steps_per_round=args.steps,
+            rounds=rounds,
+            versions=local_versions(),
+            peer={"env": args.peer, "python": python, "versions": peer.versions},
+        )
+        rows, envs = bench_against_peer(args.envs or mg_env_ids(), peer, args.steps, rounds, args.seed)
+    report("bench env peer", rows, {**meta, "envs": envs}, args.json)
 
 
 def cmd_bench_cep(args: argparse.Namespace) -> None:
@@ -230,9 +254,21 @@ def build_parser() -> argparse.ArgumentParser:
     bench = commands.add_parser("bench", help="benchmarks")
     targets = bench.add_subparsers(dest="target", required=True)
     env = targets.add_parser("env", help="env steps/s with random actions vs raw mj_step/s of the same model")
-    env.add_argument("--steps", type=positive_int, default=2000, help="env steps per env (default 2000)")
+    env.add_argument(
+        "--steps", type=positive_int, default=2000, help="env steps per env, per round with --peer (default 2000)"
+    )
     env.add_argument("--seed", type=seed_int, default=0)
     env.add_argument("--envs", nargs="*", default=None, help="ids to bench (default: every mg/ id)")
+    env.add_argument(
+        "--peer",
+        default=None,
+        metavar="ENV_ID",
+        help="time each env in turns against this gymnasium id, made by --peer-python (e.g. FetchReach-v4)",
+    )
+    env.add_argument(
+        "--peer-python", default=None, metavar="PATH", help="the Python that makes --peer (default: this one)"
+    )
+    env.add_argument("--rounds", type=positive_int, default=None, help="turns of each side with --peer (default 5)")
     env.add_argument("--json", default=None, metavar="PATH", help="write the result document here")
     env.set_defaults(run=cmd_bench_env)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -154,6 +155,7 @@ class CageReachEnv(ArmEnv, GoalEnv):
         self._desired_goal = self._goal_vector(self.scene.target_position, self._target_quat)
         self._collided = False
         self._flange_state: FlangeState | None = None
+        self._flange_key = b""
         self.observation_space = self._observation_space()
 
     def _observation_space(self) -> gym.spaces.Dict:
@@ -203,18 +205,23 @@ class CageReachEnv(ArmEnv, GoalEnv):
         """The flange pose and its error to the target at the arm's configuration now,
         computed once per configuration (observation, reward and outcome all read it)."""
         q = self.q
-        if self._flange_state is None or not np.array_equal(q, self._flange_state.q):
+        key = q.tobytes()  # cheaper than comparing arrays, on the hot path three times a step
+        if key != self._flange_key:
             pose = self.robot.fk(q)
             position, rotation = pose[:3, 3], pose[:3, :3]
             quat = np.clip(matrix_to_quaternion(rotation), -1.0, 1.0) if self.goal == "pose" else None
             achieved = self._goal_vector(position, quat)
-            distance, angle = self._distance_and_angle(achieved, self._desired_goal)
-            self._flange_state = FlangeState(q, position, rotation, achieved, float(distance), float(angle))
+            error = (achieved[:3] - self._desired_goal[:3]).tolist()
+            # the norm as np.linalg.norm(axis=-1) sums it (bitwise the same), without its overhead
+            distance = math.sqrt(error[0] * error[0] + error[1] * error[1] + error[2] * error[2])
+            angle = 0.0 if self.goal == "position" else float(rotation_angle(quat, self._desired_goal[3:]))
+            self._flange_state = FlangeState(q, position, rotation, achieved, distance, angle)
+            self._flange_key = key
         return self._flange_state
 
     def _get_obs(self) -> dict[str, np.ndarray]:
         flange = self._flange()
-        axes = np.clip(flange.rotation[:, :2].T.reshape(6), -1.0, 1.0)  # unit vectors, to the last rounding
+        axes = np.minimum(np.maximum(flange.rotation[:, :2].T.reshape(6), -1.0), 1.0)  # unit vectors, to rounding
         observation = np.concatenate([flange.q, self.qdot, flange.position, axes])
         return {
             "observation": observation,

@@ -40,6 +40,7 @@ give their observation spaces.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -54,11 +55,8 @@ CONTROL_MODES = ("acceleration", "velocity")
 TOOL_CONTROL_MODES = (None, "position")
 DIVERGENCE_VELOCITY_FACTOR = 10.0
 JOINT_LIMIT_MARGIN = 0.1  # rad beyond its range (MuJoCo's limits are soft) at which a joint counts as diverged
-SIMULATION_WARNINGS = (
-    mujoco.mjtWarning.mjWARN_BADQPOS,
-    mujoco.mjtWarning.mjWARN_BADQVEL,
-    mujoco.mjtWarning.mjWARN_BADQACC,
-)
+# MuJoCo's bad-qpos, bad-qvel and bad-qacc warnings, adjacent in mjtWarning
+SIMULATION_WARNINGS = slice(int(mujoco.mjtWarning.mjWARN_BADQPOS), int(mujoco.mjtWarning.mjWARN_BADQACC) + 1)
 
 
 class ArmEnv(gym.Env):
@@ -122,6 +120,10 @@ class ArmEnv(gym.Env):
         self.dof_ids = self._joint_addresses(model.jnt_dofadr)
         self.arm_qpos_ids, self.arm_dof_ids = self.qpos_ids[: self.n_arm], self.dof_ids[: self.n_arm]
         self.actuator_ids = self._arm_motors()  # one motor per arm joint, in joint order
+        # the same ids for the hot path: slices (views, no copies) where they are contiguous
+        self._qpos_index, self._dof_index = _fast_index(self.qpos_ids), _fast_index(self.dof_ids)
+        self._arm_qpos_index, self._arm_dof_index = _fast_index(self.arm_qpos_ids), _fast_index(self.arm_dof_ids)
+        self._motor_index = _fast_index(self.actuator_ids)
         self.tool_control = tool_control
         self._tool_servo = self._tool_servo_actuator() if tool_control else None
         self.robot_geoms = self._robot_geoms()
@@ -134,9 +136,12 @@ class ArmEnv(gym.Env):
         self._braking = 2.0 * self.max_joint_acceleration
         self._acc_command = np.zeros(model.nv)
         self._torque = np.zeros(model.nv)
+        self._qpos_before, self._qvel_before = np.zeros(model.nq), np.zeros(model.nv)
+        self._warning_counts = self.data.warning.number  # a live view of MuJoCo's warning counters
         self._no_contacts = np.zeros((0, 2), dtype=int)
         self._step_contacts = self._no_contacts
-        self.action_slices = {"arm": slice(0, self.n_arm)}
+        self._arm_slice = slice(0, self.n_arm)
+        self.action_slices = {"arm": self._arm_slice}
         if tool_control:
             self.action_slices["gripper"] = slice(self.n_arm, self.n_arm + 1)
         size = sum(part.stop - part.start for part in self.action_slices.values())
@@ -282,7 +287,7 @@ class ArmEnv(gym.Env):
         """Arm joint accelerations a* for a normalised arm action: the next velocity within the
         velocity limits and within sqrt(2 a d) towards each joint limit, d the distance left to it."""
         vmax = self._arm_velocity_limits
-        q, qdot = self.data.qpos[self.arm_qpos_ids], self.data.qvel[self.arm_dof_ids]
+        q, qdot = self.data.qpos[self._arm_qpos_index], self.data.qvel[self._arm_dof_index]
         if self.control == "acceleration":
             acc = action * self.max_joint_acceleration
         else:
@@ -303,46 +308,55 @@ class ArmEnv(gym.Env):
         mujoco.mj_mulM(self.model, self.data, torque, self._acc_command)
         torque += self.data.qfrc_bias - self.data.qfrc_passive
         limits = self._arm_torque_limits
-        self.data.ctrl[self.actuator_ids] = np.minimum(np.maximum(torque[self.arm_dof_ids], -limits), limits)
+        self.data.ctrl[self._motor_index] = np.minimum(np.maximum(torque[self._arm_dof_index], -limits), limits)
 
     def do_simulation(self, action: np.ndarray) -> bool:
         """Run one control step; returns False (and restores the state) if it diverged."""
-        before = self.get_state()
-        for warning in SIMULATION_WARNINGS:  # counted afresh each step: MuJoCo keeps them until a reset
-            self.data.warning[warning].number = 0
-        self._acc_command[self.arm_dof_ids] = self._commanded_acceleration(action[self.action_slices["arm"]])
+        model, data = self.model, self.data
+        np.copyto(self._qpos_before, data.qpos)
+        np.copyto(self._qvel_before, data.qvel)
+        time_before = data.time
+        self._warning_counts[SIMULATION_WARNINGS] = 0  # counted afresh each step: MuJoCo keeps them until a reset
+        self._acc_command[self._arm_dof_index] = self._commanded_acceleration(action[self._arm_slice])
         if self.tool_control:
             self._command_tool(float(action[self.action_slices["gripper"]][0]))  # other dofs' a* stay 0
         touching = []
         for _ in range(self.substeps):
-            mujoco.mj_step1(self.model, self.data)  # collision detection for the current state
-            touching.append(self._touching_now())
+            mujoco.mj_step1(model, data)  # collision detection for the current state
+            if data.ncon:
+                touching.append(self._touching_now())
             self._apply_computed_torque()
-            mujoco.mj_step2(self.model, self.data)
-        mujoco.mj_kinematics(self.model, self.data)
-        mujoco.mj_collision(self.model, self.data)
-        touching.append(self._touching_now())
-        self._step_contacts = np.concatenate(touching)
+            mujoco.mj_step2(model, data)
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_collision(model, data)
+        if data.ncon:
+            touching.append(self._touching_now())
+        self._step_contacts = np.concatenate(touching) if touching else self._no_contacts
         if self._diverged():
-            if np.isfinite(before["qpos"]).all() and np.isfinite(before["qvel"]).all():
-                self.set_state(**before)  # else it was written in bad: MuJoCo's reset state stays
-            return False
+            if np.isfinite(self._qpos_before).all() and np.isfinite(self._qvel_before).all():
+                self.set_state(self._qpos_before, self._qvel_before, time_before)  # else it was written in bad:
+            return False  # MuJoCo's reset state stays
         return True
 
     def _diverged(self) -> bool:
         """Whether the step just taken diverged (see the module docstring)."""
-        data = self.data
-        if any(data.warning[warning].number for warning in SIMULATION_WARNINGS):
+        data, counts = self.data, self._warning_counts
+        if counts[SIMULATION_WARNINGS].any():
             return True  # MuJoCo found a bad qpos, qvel or qacc and reset the simulation itself
-        if not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()):
-            return True
-        q = self.q
-        runaway = (np.abs(self.qdot) > self._runaway_speed).any()
-        return bool(runaway or (q < self._q_low).any() or (q > self._q_high).any())
+        if not math.isfinite(data.qpos @ data.qpos + data.qvel @ data.qvel):
+            return True  # a NaN or inf (or a number beyond 1e150) in the state
+        q = data.qpos[self._qpos_index]
+        runaway = (np.abs(data.qvel[self._dof_index]) > self._runaway_speed).any()
+        return bool(runaway or ((q < self._q_low) | (q > self._q_high)).any())
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """An unpickled env views the warning counters of its own (unpickled) MuJoCo data."""
+        self.__dict__.update(state)
+        self._warning_counts = self.data.warning.number
 
     def step(self, action):
         action = validated_action(action, self.action_space.shape)
-        ok = self.do_simulation(np.clip(action, -1.0, 1.0))
+        ok = self.do_simulation(np.minimum(np.maximum(action, -1.0), 1.0))  # np.clip, without its overhead
         reward, terms = self._get_reward(action)
         info = {**terms, **self.evaluate(), "diverged": not ok}
         terminated = (not ok) or self._terminated(info)
@@ -400,3 +414,10 @@ def _require_finite(**arrays) -> None:
         if not np.isfinite(values).all():
             bad = np.flatnonzero(~np.isfinite(values.reshape(-1)))
             raise ValueError(f"{name} has non-finite entries at indices {bad.tolist()}")
+
+
+def _fast_index(ids: np.ndarray) -> slice | np.ndarray:
+    """`ids` as a slice where they are consecutive (indexing by it gives a view), else as they are."""
+    if len(ids) and np.array_equal(ids, np.arange(ids[0], ids[0] + len(ids))):
+        return slice(int(ids[0]), int(ids[0]) + len(ids))
+    return ids

@@ -14,7 +14,7 @@ def validated_action(action, shape: tuple[int, ...]) -> np.ndarray:
     if array.size != math.prod(shape):
         raise ValueError(f"action must have shape {shape}, got {array.shape}")
     array = array.reshape(shape)
-    bad = np.flatnonzero(~np.isfinite(array))
-    if bad.size:
+    if not np.isfinite(array).all():
+        bad = np.flatnonzero(~np.isfinite(array))
         raise ValueError(f"action has non-finite entries at indices {bad.tolist()}: {array.reshape(-1)[bad].tolist()}")
     return array

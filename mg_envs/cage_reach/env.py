@@ -14,6 +14,7 @@ from mg_envs.cage_reach.scenes import ReachScene, check_reachable, load_scene
 from mg_envs.core.arm_env import ArmEnv
 from mg_envs.core.goal_env import GoalEnv
 from mg_envs.core.scene import arm_scene, geom_ids
+from mg_envs.lie.numpy_fast import quaternion_angle
 from mg_envs.robots import load_robot
 
 GOALS = ("position", "pose")
@@ -24,12 +25,6 @@ POSITION_TOLERANCE = 0.01
 ANGLE_TOLERANCE = 0.05
 REWARD_LENGTH_SCALE = 0.1
 WORKSPACE_HALF_WIDTH = 1.5  # m: the flange stays in this cube around the base (reach 1.31 m)
-
-
-def rotation_angle(quat_a: np.ndarray, quat_b: np.ndarray) -> np.ndarray:
-    """Angle (rad) of the rotation between unit quaternions (..., 4), sign-independent."""
-    dot = np.abs(np.sum(quat_a * quat_b, axis=-1))
-    return 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))
 
 
 def reach_reward(distance: np.ndarray, angle: np.ndarray) -> np.ndarray:
@@ -214,7 +209,7 @@ class CageReachEnv(ArmEnv, GoalEnv):
             error = (achieved[:3] - self._desired_goal[:3]).tolist()
             # the norm as np.linalg.norm(axis=-1) sums it (bitwise the same), without its overhead
             distance = math.sqrt(error[0] * error[0] + error[1] * error[1] + error[2] * error[2])
-            angle = 0.0 if self.goal == "position" else float(rotation_angle(quat, self._desired_goal[3:]))
+            angle = 0.0 if self.goal == "position" else float(quaternion_angle(quat, self._desired_goal[3:]))
             self._flange_state = FlangeState(q, position, rotation, achieved, distance, angle)
             self._flange_key = key
         return self._flange_state
@@ -233,7 +228,7 @@ class CageReachEnv(ArmEnv, GoalEnv):
         distance = np.linalg.norm(achieved[..., :3] - desired[..., :3], axis=-1)
         if self.goal == "position":
             return distance, np.zeros_like(distance)
-        return distance, rotation_angle(achieved[..., 3:], desired[..., 3:])
+        return distance, quaternion_angle(achieved[..., 3:], desired[..., 3:])
 
     def compute_reward(self, achieved_goal, desired_goal, info):
         """exp(-d / 0.1 - theta), vectorised over leading dimensions (for HER)."""

@@ -15,8 +15,19 @@ Conventions shared by every module:
   trailing shape (cheap, no data-dependent checks) and raise ``ValueError``.
 * S² (``s2``) is a manifold, not a group: exp/log at a base point plus tangent-basis
   coordinates.
+
+``numpy_fast`` holds numpy copies of a few of these functions for hot loops (env steps),
+tested equal to them. Submodules are imported on first use, so that importing
+``mg_envs.lie.numpy_fast`` does not import torch (~1.4 s).
 """
 
-from mg_envs.lie import s2, se2, se3, so2, so3
+import importlib
 
-__all__ = ["s2", "se2", "se3", "so2", "so3"]
+__all__ = ["numpy_fast", "s2", "se2", "se3", "so2", "so3"]
+
+
+def __getattr__(name: str):
+    """``mg_envs.lie.s2`` etc.: import the submodule on first access."""
+    if name in __all__:
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

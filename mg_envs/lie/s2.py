@@ -7,6 +7,8 @@ Conventions (batching, dtype and device: see ``mg_envs.lie``):
 * ``exp(x, v) = cos‖v‖·x + (sin‖v‖/‖v‖)·v`` (geodesic); ``log(x, y)`` is its
   inverse on ‖v‖ < π, with ‖log(x, y)‖ = arccos(x·y). At the antipode y = −x the
   direction is undefined; ``log`` then returns π times the first basis vector.
+* ``step(x, v, dt) = exp(x, dt·P_x v)`` renormalised integrates an ambient velocity field
+  v(x), P_x the projection onto T_x S².
 * ``tangent_basis(x)`` (..., 3, 2) is the orthonormal frame of Duff et al. 2017
   ("Building an orthonormal basis, revisited", JCGT 6(1)) with the sign fixed to
   +1: smooth on S² minus the south pole −e_z, right-handed (b1 × b2 = x). At −e_z
@@ -30,6 +32,7 @@ __all__ = [
     "log_coords",
     "project_tangent",
     "random",
+    "step",
     "tangent_basis",
 ]
 
@@ -55,6 +58,17 @@ def exp(x: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
     t2 = _dot(v, v)
     cos = 1 - t2 * versinc(t2)
     return cos[..., None] * x + sinc(t2)[..., None] * v
+
+
+def step(x: torch.Tensor, v: torch.Tensor, dt: float) -> torch.Tensor:
+    """One integration step of the ambient velocity v over dt: exp(x, dt·P_x v), renormalised.
+
+    P_x v = ``project_tangent(x, v)`` (the normal part of v is dropped), so x moves
+    dt·‖P_x v‖ rad along a great circle; dividing by the norm keeps long rollouts on the
+    sphere. ``mg_envs.lie.numpy_fast.s2_step`` is a numpy copy for hot loops.
+    """
+    y = exp(x, dt * project_tangent(x, v))
+    return y / y.norm(dim=-1, keepdim=True)
 
 
 def log(x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:

@@ -13,47 +13,13 @@ from mg_envs.core.goal_env import GoalEnv
 from mg_envs.core.rendering import check_image_size, check_render_mode
 from mg_envs.core.validation import validated_action
 from mg_envs.lie import s2
+from mg_envs.lie.numpy_fast import s2_distance, s2_step
 from mg_envs.s2_field.lasa import NORTH_POLE, SphereDemonstrations, lasa_on_sphere, sphere_demonstrations, unit_vector
 from mg_envs.s2_field.sphere_scene import SphereScene
 
 STARTS = ("demo", "uniform")
 SUCCESS_TOLERANCE = 0.01  # rad
 MAX_SPEED = 6.0  # rad/s per ambient component; the fastest LASA demo (PShape) needs 5.4
-
-
-def integrate(x: np.ndarray, velocity: np.ndarray, dt: float) -> np.ndarray:
-    """One step on S²: x <- Exp_x(dt · P_x v), renormalised, in float64; batched over (..., 3).
-
-    P_x v = v - (x·v)x is the projection onto the tangent plane T_x S², and Exp_x(w) =
-    cos‖w‖·x + (sin‖w‖/‖w‖)·w the geodesic, so the point moves along a great circle by
-    dt·‖P_x v‖ radians. This is `mg_envs.lie.s2.exp` written in numpy for speed (about 20x
-    faster than the torch function on one point; `tests/mg_envs/s2_field/test_s2_vector_field.py` keeps them
-    equal): sin θ/θ and cos θ have no cancellation, so no series branch is needed.
-    """
-    x = np.asarray(x, dtype=np.float64)
-    v = np.asarray(velocity, dtype=np.float64)
-    if x.ndim == 1 and v.ndim == 1:  # one point: scalar math, ~4x faster than the batched path
-        w = dt * (v - (x @ v) * x)
-        theta = math.sqrt(w @ w)
-        y = math.cos(theta) * x + (math.sin(theta) / theta if theta > 0.0 else 1.0) * w
-        return y / math.sqrt(y @ y)
-    w = dt * (v - (x * v).sum(-1)[..., None] * x)
-    theta = np.sqrt((w * w).sum(-1))[..., None]
-    y = np.cos(theta) * x + np.sinc(theta / np.pi) * w
-    return y / np.sqrt((y * y).sum(-1))[..., None]
-
-
-def _cross_norm(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    c0 = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
-    c1 = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
-    c2 = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-    return np.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
-
-
-def geodesic_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """atan2(‖a × b‖, a·b) in [0, π] over the last axis (numpy, vectorised)."""
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    return np.arctan2(_cross_norm(a, b), (a * b).sum(-1))
 
 
 class S2VectorFieldEnv(GoalEnv):
@@ -69,8 +35,9 @@ class S2VectorFieldEnv(GoalEnv):
     ## Action Space
     `Box(-1, 1, (3,), float32)`: an ambient velocity, clipped to [-1, 1] and scaled by
     `max_speed` (rad/s per component), projected onto the tangent plane at the point x,
-    P_x v = v - (x·v)x. The point moves along the geodesic, x <- Exp_x(dt · P_x v)
-    (`mg_envs.lie.s2.exp`, renormalised, float64): it stays on the sphere to ~1e-16.
+    P_x v = v - (x·v)x. The point moves along the geodesic, x <- Exp_x(dt · P_x v),
+    renormalised, in float64 (`mg_envs.lie.s2.step`, by its numpy copy
+    `mg_envs.lie.numpy_fast.s2_step`): it stays on the sphere to ~1e-16.
     A NaN or infinite action raises `ValueError`.
 
     ## Observation Space
@@ -200,7 +167,7 @@ class S2VectorFieldEnv(GoalEnv):
 
     def step(self, action):
         action = validated_action(action, self.action_space.shape)
-        self.x = integrate(self.x, self.max_speed * np.clip(action, -1.0, 1.0), self.dt)
+        self.x = s2_step(self.x, self.max_speed * np.clip(action, -1.0, 1.0), self.dt)
         obs, info = self._get_obs(), self._get_info()
         reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
         if self.render_mode == "human":
@@ -212,14 +179,14 @@ class S2VectorFieldEnv(GoalEnv):
         return {"observation": x.copy(), "achieved_goal": x.copy(), "desired_goal": self.goal.copy()}
 
     def _get_info(self) -> dict[str, Any]:
-        distance = float(geodesic_distance(self.x, self.goal))
+        distance = float(s2_distance(self.x, self.goal))
         success = distance < self.success_tolerance
         return {"distance": distance, "success": success, "is_success": success}
 
     # --- GoalEnv ------------------------------------------------------------------------------
     def compute_reward(self, achieved_goal, desired_goal, info):
         """-geodesic distance (rad), vectorised over leading dimensions (for HER)."""
-        return -geodesic_distance(achieved_goal, desired_goal)
+        return -s2_distance(achieved_goal, desired_goal)
 
     def compute_terminated(self, achieved_goal, desired_goal, info):
         return False

@@ -83,13 +83,13 @@ VelocityField = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]
 def rollout_s2(
     velocity: VelocityField, starts: torch.Tensor, goal: torch.Tensor, dt: float, steps: int
 ) -> torch.Tensor:
-    """Points (N, steps + 1, 3) of x ← exp_x(dt · velocity(x, goal)) from `starts` (N, 3)."""
+    """Points (N, steps + 1, 3) of x ← `s2.step`(x, velocity(x, goal), dt) from `starts` (N, 3):
+    exp_x(dt · P_x velocity), renormalised."""
     x = starts / starts.norm(dim=-1, keepdim=True)
     goal = goal.expand_as(x)
     path = [x]
     for _ in range(steps):
-        x = s2.exp(x, dt * s2.project_tangent(x, velocity(x, goal)))
-        x = x / x.norm(dim=-1, keepdim=True)
+        x = s2.step(x, velocity(x, goal), dt)
         path.append(x)
     return torch.stack(path, dim=1)
 

@@ -84,6 +84,29 @@ def test_log_at_exact_antipode_is_finite():
     assert_close(s2.log(x, x), torch.zeros_like(x), atol=5e-15)
 
 
+@over_regimes
+@SETTINGS
+@given(seed=SEEDS)
+def test_step_is_exp_of_the_projected_velocity(regime, seed):
+    x, v = sample(regime, seed)
+    normal = torch.randn(BATCH, 1, generator=torch.Generator().manual_seed(seed), dtype=DTYPE) * x
+    dt = 0.01
+    y = s2.step(x, (v + normal) / dt, dt)  # the normal part is dropped
+    assert_close(y, s2.exp(x, v), atol=5e-15)
+    assert_close(s2.distance(x, y), v.norm(dim=-1), atol=5e-15, rtol=1e-12)
+
+
+@pytest.mark.parametrize("dtype", [torch.float64, torch.float32])
+def test_step_keeps_points_on_the_sphere(dtype):
+    g = torch.Generator().manual_seed(4)
+    x = s2.random(64, generator=g, dtype=dtype)
+    for _ in range(5_000):  # up to ~0.1 rad per step, the S² env's largest
+        x = s2.step(x, 6 * (2 * torch.rand(64, 3, generator=g, dtype=dtype) - 1), 0.01)
+    error = (x.norm(dim=-1) - 1).abs().max()
+    assert error <= 4 * torch.finfo(dtype).eps
+    assert x.dtype == dtype and x.shape == (64, 3)
+
+
 @pytest.mark.parametrize("where", ["uniform", "south_pole"])
 @SETTINGS
 @given(seed=SEEDS)
@@ -169,6 +192,8 @@ def test_wrong_shapes_raise():
         s2.exp_coords_jacobian(x, torch.zeros(4, 3, dtype=DTYPE))
     with pytest.raises(ValueError, match=r"x must have shape \(\.\.\., 3\)"):
         s2.tangent_basis(torch.zeros(4, 4, dtype=DTYPE))
+    with pytest.raises(ValueError, match=r"v must have shape \(\.\.\., 3\)"):
+        s2.step(x, torch.zeros(4, 2, dtype=DTYPE), 0.01)
 
 
 def test_distance_broadcasts_a_single_point_against_a_batch():

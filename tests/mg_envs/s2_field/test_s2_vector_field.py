@@ -8,7 +8,8 @@ import torch
 
 import mg_envs  # noqa: F401  (registers the ids)
 from mg_envs.lie import s2
-from mg_envs.s2_field.env import S2VectorFieldEnv, geodesic_distance, integrate
+from mg_envs.lie.numpy_fast import s2_distance
+from mg_envs.s2_field.env import S2VectorFieldEnv
 from mg_policies.iflow.policy import FieldPolicy, latent_field
 
 ENV_ID = "mg/S2VectorField-v0"
@@ -16,31 +17,6 @@ ENV_ID = "mg/S2VectorField-v0"
 
 def random_points(n, seed):
     return s2.random((n,), generator=torch.Generator().manual_seed(seed)).numpy()
-
-
-def test_integrate_is_the_geodesic_exponential_of_the_projected_velocity():
-    rng = np.random.default_rng(0)
-    x = random_points(200, 1)
-    v = rng.normal(size=(200, 3)) * rng.choice([0.0, 1e-9, 1.0, 50.0], size=(200, 1))
-    dt = 0.01
-    expected = s2.exp(torch.from_numpy(x), s2.project_tangent(torch.from_numpy(x), torch.from_numpy(v)) * dt)
-    np.testing.assert_allclose(integrate(x, v, dt), expected.numpy(), atol=2e-15)
-    for i in range(0, 200, 17):  # the one-point path agrees with the batched one
-        np.testing.assert_allclose(integrate(x[i], v[i], dt), expected[i].numpy(), atol=2e-15)
-    # a tangent velocity moves the point dt * |v| along the great circle; a normal one not at all
-    tangent = s2.project_tangent(torch.from_numpy(x), torch.from_numpy(v)).numpy()
-    moved = geodesic_distance(x, integrate(x, tangent, dt))
-    np.testing.assert_allclose(moved, np.minimum(dt * np.linalg.norm(tangent, axis=-1), np.pi), atol=1e-12)
-    np.testing.assert_array_equal(integrate(x[0], 3.0 * x[0], dt), x[0])
-
-
-def test_the_point_stays_on_the_sphere_for_1e5_integration_steps():
-    rng = np.random.default_rng(1)
-    x = random_points(1, 2)[0]
-    velocities = rng.uniform(-6.0, 6.0, size=(100_000, 3))
-    for v in velocities:
-        x = integrate(x, v, 0.01)
-    assert abs(np.linalg.norm(x) - 1.0) < 1e-9
 
 
 def test_the_env_stays_on_the_sphere_for_1e5_random_steps():
@@ -51,7 +27,7 @@ def test_the_env_stays_on_the_sphere_for_1e5_random_steps():
         obs, reward, *_ = env.step(env.action_space.sample())
     x = obs["observation"]
     assert abs(np.linalg.norm(x) - 1.0) < 1e-9 and abs(np.linalg.norm(env.x) - 1.0) < 1e-9
-    assert reward == pytest.approx(-geodesic_distance(x, [0.0, 0.0, 1.0]), abs=1e-15)
+    assert reward == pytest.approx(-s2_distance(x, [0.0, 0.0, 1.0]), abs=1e-15)
 
 
 def test_a_unit_action_moves_max_speed_dt_along_the_tangent():
@@ -60,7 +36,7 @@ def test_a_unit_action_moves_max_speed_dt_along_the_tangent():
     obs, *_ = env.step(np.array([0.5, 0.0, 1.0], dtype=np.float32))  # the x part is normal: ignored
     np.testing.assert_allclose(obs["observation"], [np.cos(0.06), 0.0, np.sin(0.06)], atol=1e-15)
     obs, *_ = env.step(np.array([0.0, 7.0, 0.0], dtype=np.float32))  # clipped to 1
-    assert geodesic_distance(obs["observation"], [np.cos(0.06), 0.0, np.sin(0.06)]) == pytest.approx(0.06)
+    assert s2_distance(obs["observation"], [np.cos(0.06), 0.0, np.sin(0.06)]) == pytest.approx(0.06)
 
 
 def test_reward_and_success_are_the_geodesic_distance_to_the_goal():
@@ -76,7 +52,7 @@ def test_reward_and_success_are_the_geodesic_distance_to_the_goal():
     batch = env.compute_reward(achieved, np.broadcast_to(obs["desired_goal"], achieved.shape), {})
     assert batch.shape == (4, 10)
     for idx in [(0, 0), (2, 7), (3, 9)]:
-        assert batch[idx] == -geodesic_distance(achieved[idx], obs["desired_goal"])
+        assert batch[idx] == -s2_distance(achieved[idx], obs["desired_goal"])
     assert env.compute_reward(obs["achieved_goal"], obs["desired_goal"], info) == reward
 
 
@@ -84,7 +60,7 @@ def test_demo_starts_are_near_demonstration_starts_and_uniform_starts_cover_the_
     env = S2VectorFieldEnv(start="demo", start_noise=0.05)
     starts = env.demonstrations.positions[:, 0]
     firsts = [env.reset(seed=s)[0]["observation"] for s in range(30)]
-    gaps = [geodesic_distance(starts, x).min() for x in firsts]
+    gaps = [s2_distance(starts, x).min() for x in firsts]
     assert 0.0 < max(gaps) < 0.05 * 5 and np.mean(gaps) > 0.01
     env = S2VectorFieldEnv(start="uniform")
     points = np.array([env.reset(seed=s)[0]["observation"] for s in range(400)])

@@ -8,7 +8,7 @@ import torch
 
 import mg_envs  # noqa: F401  (registers the ids)
 from mg_envs.lie import s2
-from mg_envs.s2_field.env import geodesic_distance
+from mg_envs.lie.numpy_fast import s2_distance as geodesic_distance
 from mg_policies.iflow.policy import FieldPolicy, latent_field
 from mg_policies.wrappers import IFlowGoal
 

@@ -25,6 +25,7 @@ Tools
 from __future__ import annotations
 
 import functools
+import importlib.resources
 import json
 import tempfile
 import xml.etree.ElementTree as ElementTree
@@ -35,7 +36,9 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-ASSETS = Path(__file__).resolve().parent.parent / "assets"
+# The MJCF/JSON files: the package mg_envs.assets, i.e. the checkout's assets/ in an editable install
+# and site-packages/mg_envs/assets in a wheel install (pyproject.toml maps it; see assets/__init__.py).
+ASSETS = Path(importlib.resources.files("mg_envs.assets"))
 LEVI_CIVITA = np.zeros((3, 3, 3))
 LEVI_CIVITA[0, 1, 2] = LEVI_CIVITA[1, 2, 0] = LEVI_CIVITA[2, 0, 1] = 1.0
 LEVI_CIVITA[0, 2, 1] = LEVI_CIVITA[2, 1, 0] = LEVI_CIVITA[1, 0, 2] = -1.0

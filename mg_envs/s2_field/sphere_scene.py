@@ -31,14 +31,7 @@ def sphere_spec(demonstrations: np.ndarray, goal: np.ndarray, width: int, height
     world = spec.worldbody
     world.add_light(pos=[0.0, 0.0, 4.0], dir=[0.0, 0.0, -1.0], castshadow=False, diffuse=[0.7, 0.7, 0.7])
     world.add_light(pos=[3.0, 3.0, -2.0], dir=[-1.0, -1.0, 0.7], castshadow=False, diffuse=[0.4, 0.4, 0.4])
-    world.add_geom(
-        name="sphere",
-        type=mujoco.mjtGeom.mjGEOM_SPHERE,
-        size=[1.0, 0, 0],
-        rgba=list(SPHERE_RGBA),
-        contype=0,
-        conaffinity=0,
-    )
+    _add_visual_sphere(world, "sphere", 1.0, SPHERE_RGBA)
     world.add_site(name="goal", pos=list(1.01 * np.asarray(goal)), size=[0.06, 0, 0], rgba=list(GOAL_RGBA))
     for d, demo in enumerate(np.asarray(demonstrations)):
         stride = max(1, int(np.ceil(len(demo) / MAX_MARKERS_PER_DEMO)))
@@ -50,16 +43,15 @@ def sphere_spec(demonstrations: np.ndarray, goal: np.ndarray, width: int, height
                 size=[0.014] * 3,
                 rgba=list(DEMO_RGBA),
             )
-    point = world.add_body(name="point", mocap=True)
-    point.add_geom(
-        name="point",
-        type=mujoco.mjtGeom.mjGEOM_SPHERE,
-        size=[0.07, 0, 0],
-        rgba=list(POINT_RGBA),
-        contype=0,
-        conaffinity=0,
-    )
+    _add_visual_sphere(world.add_body(name="point", mocap=True), "point", 0.07, POINT_RGBA)
     return spec
+
+
+def _add_visual_sphere(body: mujoco.MjsBody, name: str, radius: float, rgba: tuple) -> None:
+    """A sphere geom that is only seen, never collides."""
+    body.add_geom(
+        name=name, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[radius, 0, 0], rgba=list(rgba), contype=0, conaffinity=0
+    )
 
 
 class SphereScene:

@@ -69,6 +69,14 @@ class ReachController:
         scaled = acceleration / excess if excess > 1.0 else acceleration
         return np.clip(scaled, *self.acceleration_box(qdot))
 
+    def near_limits(self, q: np.ndarray, influence: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The joint limits within `influence` (rad) of q: their distance, the sign of the
+        direction away from them (+1 from a lower limit, -1 from an upper one) and the joint."""
+        n = self.robot.nv
+        distance = np.concatenate([q - self.robot.q_lower, self.robot.q_upper - q])
+        near = distance < influence
+        return distance[near], np.repeat([1.0, -1.0], n)[near], np.tile(np.arange(n), 2)[near]
+
     def near_pairs(self, state: ArmState, margin: float, influence: float, relative: bool):
         """The body x obstacle sphere pairs whose surface gap d - r (r = r_body + r_obstacle +
         margin, d the centre distance) is below `influence` (times r if `relative`): their
@@ -78,6 +86,23 @@ class ReachController:
         sphere, obstacle = np.nonzero(gap < (influence * pairs.alpha if relative else influence))
         rows = pair_projection(state, pairs, sphere, obstacle)
         return gap[sphere, obstacle], pairs.rate[sphere, obstacle], rows, pairs.alpha[sphere, obstacle]
+
+
+class TunedReachController(ReachController):
+    """A closed-form reaching controller (RMP, APF) whose parameters are one dataclass of gains,
+    `gains_type` (its defaults where `gains` is None)."""
+
+    gains_type: type
+
+    def __init__(self, problem: ReachProblem, gains=None):
+        super().__init__(problem)
+        self.gains = gains if gains is not None else self.gains_type()
+
+    @classmethod
+    def policy(cls, env: gym.Env, gains: dict) -> ReachPolicy:
+        """The controller with `gains_type(**gains)` as a policy of a CageReach env."""
+        problem = reach_problem(env)
+        return ReachPolicy(cls(problem, cls.gains_type(**gains)), problem.max_acceleration)
 
 
 def reach_problem(env: gym.Env) -> ReachProblem:

@@ -40,7 +40,7 @@ import gymnasium as gym
 import numpy as np
 
 from mg_policies.arm.experts import QuadraticLeaf
-from mg_policies.arm.reach import ReachController, ReachPolicy, ReachProblem, reach_problem
+from mg_policies.arm.reach import ReachPolicy, TunedReachController
 from mg_policies.arm.task_maps import arm_state, orientation_error
 
 MIN_GAP = 1e-3  # FIRAS gaps are clamped here (at or past contact)
@@ -98,35 +98,19 @@ def firas(gap: np.ndarray, influence: float, gain: float) -> np.ndarray:
     return np.where(rho < influence, gain * (1.0 / rho - 1.0 / influence) / rho**2, 0.0)
 
 
-class APFReachController(ReachController):
+class APFReachController(TunedReachController):
     """Joint accelerations of artificial potential fields for an arm that reaches a target
-    while avoiding spheres.
+    while avoiding spheres: `APFReachController(problem, gains=APFGains(...))`."""
 
-    Args:
-        problem: the task (`ReachProblem`).
-        gains: the terms' parameters (`APFGains`; defaults if None).
-    """
-
-    def __init__(
-        self,
-        problem: ReachProblem,
-        gains: APFGains | None = None,
-    ):
-        super().__init__(problem)
-        self.gains = gains or APFGains()
+    gains_type = APFGains
 
     def leaves(self, q: np.ndarray, qdot: np.ndarray) -> list[QuadraticLeaf]:
         """Every APF term at (q, qdot), as a weight-1 leaf (rows J_k, goal F_k)."""
         g, n = self.gains, self.robot.nv
         state = arm_state(self.robot, q, qdot)
+        error = state.ee_position - self.target_position
+        attraction = saturated_attraction(error, state.ee_velocity, g.position_gain, g.position_damping, g.max_speed)
         jacobian = state.ee_jacobian
-        attraction = saturated_attraction(
-            state.ee_position - self.target_position,
-            state.ee_velocity,
-            g.position_gain,
-            g.position_damping,
-            g.max_speed,
-        )
         leaves = [QuadraticLeaf(jacobian[:3], attraction, 1.0), QuadraticLeaf(np.eye(n), -g.damping_gain * qdot, 1.0)]
         if self.target_rotation is not None:
             theta, theta_dot, to_theta = orientation_error(state, self.target_rotation)
@@ -137,12 +121,10 @@ class APFReachController(ReachController):
         gap, _, rows, _ = self.near_pairs(state, g.obstacle_margin, g.obstacle_influence, relative=False)
         if len(gap):
             leaves.append(QuadraticLeaf(rows, firas(gap, g.obstacle_influence, g.obstacle_gain), 1.0))
-        distance = np.concatenate([q - self.robot.q_lower, self.robot.q_upper - q])
-        near = distance < g.limit_influence
-        if near.any():  # pushes each joint away from its lower (+) and upper (-) limits
-            sign = np.repeat([1.0, -1.0], n)[near]
-            rows = sign[:, None] * np.eye(n)[np.tile(np.arange(n), 2)[near]]
-            leaves.append(QuadraticLeaf(rows, firas(distance[near], g.limit_influence, g.limit_gain), 1.0))
+        distance, sign, joint = self.near_limits(q, g.limit_influence)
+        if len(distance):  # pushes each joint away from its lower (+) and upper (-) limits
+            rows = sign[:, None] * np.eye(n)[joint]
+            leaves.append(QuadraticLeaf(rows, firas(distance, g.limit_influence, g.limit_gain), 1.0))
         return leaves
 
     def joint_acceleration(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
@@ -152,7 +134,6 @@ class APFReachController(ReachController):
 
 
 def apf_policy(env: gym.Env, seed: int, **gains) -> ReachPolicy:
-    """Artificial potential fields as a policy of a CageReach env, with `APFGains(**gains)`. The controller is
-    deterministic: `seed` (the runner's episode seed) is not used."""
-    problem = reach_problem(env)
-    return ReachPolicy(APFReachController(problem, gains=APFGains(**gains)), problem.max_acceleration)
+    """Artificial potential fields as a policy of a CageReach env, with `APFGains(**gains)`.
+    The controller is deterministic: `seed` (the runner's episode seed) is not used."""
+    return APFReachController.policy(env, gains)

@@ -57,7 +57,7 @@ import gymnasium as gym
 import numpy as np
 
 from mg_policies.arm.experts import QuadraticLeaf
-from mg_policies.arm.reach import ReachController, ReachPolicy, ReachProblem, reach_problem
+from mg_policies.arm.reach import ReachPolicy, TunedReachController
 from mg_policies.arm.task_maps import arm_state, orientation_error
 
 MIN_BARRIER_DISTANCE = 1e-2  # barrier distances are clamped here (at or past contact)
@@ -258,21 +258,11 @@ def barrier(
 
 
 # --- the controller -------------------------------------------------------------------------
-class RMPReachController(ReachController):
-    """Joint accelerations of RMPflow for an arm that reaches a target while avoiding spheres.
+class RMPReachController(TunedReachController):
+    """Joint accelerations of RMPflow for an arm that reaches a target while avoiding spheres:
+    `RMPReachController(problem, gains=RMPGains(...))`."""
 
-    Args:
-        problem: the task (`ReachProblem`).
-        gains: the leaves' parameters (`RMPGains`; defaults if None).
-    """
-
-    def __init__(
-        self,
-        problem: ReachProblem,
-        gains: RMPGains | None = None,
-    ):
-        super().__init__(problem)
-        self.gains = gains or RMPGains()
+    gains_type = RMPGains
 
     def leaves(self, q: np.ndarray, qdot: np.ndarray) -> list[QuadraticLeaf]:
         """Every RMP at (q, qdot), pulled back to q as a Gaussian expert."""
@@ -323,13 +313,10 @@ class RMPReachController(ReachController):
                 )
             )
         # distances to the lower and upper limits, xdot = +-qdot, rows +-I
-        distance = np.concatenate([q - self.robot.q_lower, self.robot.q_upper - q])
-        near = distance < g.limit_influence
-        if near.any():
-            sign = np.repeat([1.0, -1.0], n)[near]
-            joint = np.tile(np.arange(n), 2)[near]
+        distance, sign, joint = self.near_limits(q, g.limit_influence)
+        if len(distance):
             limit = barrier(
-                distance[near],
+                distance,
                 sign * qdot[joint],
                 g.limit_influence,
                 g.limit_repulsion,
@@ -355,5 +342,4 @@ class RMPReachController(ReachController):
 def rmp_policy(env: gym.Env, seed: int, **gains) -> ReachPolicy:
     """RMPflow as a policy of a CageReach env, with `RMPGains(**gains)`. The controller is
     deterministic: `seed` (the runner's episode seed) is not used."""
-    problem = reach_problem(env)
-    return ReachPolicy(RMPReachController(problem, gains=RMPGains(**gains)), problem.max_acceleration)
+    return RMPReachController.policy(env, gains)

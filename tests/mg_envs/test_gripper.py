@@ -2,10 +2,10 @@
 table, lifts it 10 cm, swings it round the base and holds it, the cube hanging from the pads;
 and ArmEnv's joint groups (arm by computed torque, gripper by its servo) close on it and lift it."""
 
-import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
+from support.arm_tasks import JointStateTask
 
 from mg_envs.core import ArmEnv
 from mg_envs.robots import load_robot
@@ -137,29 +137,19 @@ def test_the_open_gripper_leaves_the_cube_on_the_table():
     np.testing.assert_allclose(fingers[-1], 0.04, atol=1e-4)
 
 
-class GraspEnv(ArmEnv):
+class GraspEnv(JointStateTask):
     """The arm with the gripper over the cube of `grasp_scene`, through ArmEnv's joint groups:
     arm joint velocities by computed torque, the gripper by its position servo."""
 
     def __init__(self):
         robot = load_robot("iiwa14_gripper")
-        self.q_start = np.concatenate([Q_GRASP, [0.04, 0.04]])
-        model, self.table_top = grasp_scene(robot, self.q_start)
-        super().__init__(robot, model, control="velocity", control_dt=0.004, tool_control="position")
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (2 * robot.nv,), np.float64)
+        start = np.concatenate([Q_GRASP, [0.04, 0.04]])
+        model, self.table_top = grasp_scene(robot, start)
+        super().__init__(robot, model, start, control="velocity", control_dt=0.004, tool_control="position")
 
     def reset_model(self):
-        self.set_robot_state(self.q_start)
+        super().reset_model()
         self.data.ctrl[self._tool_servo] = 0.04  # open
-
-    def _get_obs(self):
-        return np.concatenate([self.q, self.qdot])
-
-    def _get_reward(self, action):
-        return 0.0, {}
-
-    def evaluate(self):
-        return {"success": False}
 
     def cube_height(self) -> float:
         return float(self.data.body("box").xpos[2] - self.table_top)
@@ -170,7 +160,7 @@ def grasp_and_lift(gripper_action: float):
     configuration by joint-velocity actions for 1.5 s; returns the env and the cube's heights."""
     env = GraspEnv()
     env.reset(seed=0)
-    q_lift = lifted_configuration(env.robot, env.q_start, LIFT)[:7]
+    q_lift = lifted_configuration(env.robot, env.start, LIFT)[:7]
     heights = []
     for step in range(int(2.0 / env.control_dt)):
         arm = np.zeros(7)

@@ -59,22 +59,20 @@ def test_entry_point_resolves_to_an_env_class(env_id):
     assert issubclass(env_class, gym.Env)
 
 
+CHECKERS = {
+    # render modes are checked below: gymnasium's checker would also open a `human` window
+    "gymnasium": lambda env: gymnasium_check_env(env, skip_render_check=True),
+    "sb3": lambda env: sb3_check_env(env, warn=True),
+}
+
+
+@pytest.mark.parametrize("checker", CHECKERS)
 @pytest.mark.parametrize("env_id", ENV_IDS)
-def test_gymnasium_env_checker_passes_without_warnings(env_id):
+def test_env_checkers_pass_without_warnings(env_id, checker):
     env = gym.make(env_id, disable_env_checker=True)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        # Render modes are checked below: the checker would also open a `human` window.
-        gymnasium_check_env(env.unwrapped, skip_render_check=True)
-    env.close()
-
-
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_sb3_env_checker_passes_without_warnings(env_id):
-    env = gym.make(env_id, disable_env_checker=True)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        sb3_check_env(env.unwrapped, warn=True)
+        CHECKERS[checker](env.unwrapped)
     env.close()
 
 

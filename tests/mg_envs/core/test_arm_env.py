@@ -1,9 +1,9 @@
 """The base arm env: computed-torque execution of joint accelerations and velocities, the
 velocity limits, divergence handling and state get/set, on the real 7-DoF arm in MuJoCo."""
 
-import gymnasium as gym
 import numpy as np
 import pytest
+from support.arm_tasks import JointStateTask
 
 from mg_envs.core import ArmEnv, arm_scene
 from mg_envs.robots import load_robot
@@ -11,25 +11,10 @@ from mg_envs.robots import load_robot
 POSTURE = np.array([0.3, 0.6, -0.2, -1.2, 0.4, 0.8, 0.1])
 
 
-class FreeArm(ArmEnv):
-    """The arm alone on the floor: the smallest task the hooks allow."""
-
-    def __init__(self, control="acceleration"):
-        robot = load_robot("iiwa14")
-        super().__init__(robot, arm_scene(robot).compile(), control=control, control_dt=0.004)
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (14,), np.float64)
-
-    def reset_model(self):
-        self.set_robot_state(POSTURE)
-
-    def _get_obs(self):
-        return np.concatenate([self.q, self.qdot])
-
-    def _get_reward(self, action):
-        return 0.0, {}
-
-    def evaluate(self):
-        return {"success": False}
+def FreeArm(control="acceleration"):
+    """The arm alone on the floor, at rest at POSTURE."""
+    robot = load_robot("iiwa14")
+    return JointStateTask(robot, arm_scene(robot).compile(), POSTURE, control=control, control_dt=0.004)
 
 
 def test_acceleration_action_is_executed_by_computed_torque():

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import mujoco
@@ -38,13 +37,14 @@ def matrix_to_quaternion(rotation: np.ndarray) -> np.ndarray:
     return quat
 
 
-@dataclasses.dataclass(frozen=True)
-class FlangeState:
-    """The flange at configuration q: pose, achieved goal, distance (m) and angle (rad) to the target."""
+class FlangeState(NamedTuple):
+    """The flange at configuration q: position, the first two columns of its rotation (clipped
+    to [-1, 1] against rounding), achieved goal, distance (m) and angle (rad) to the target.
+    (A NamedTuple: built on the hot path, where a frozen dataclass costs microseconds.)"""
 
     q: np.ndarray
     position: np.ndarray
-    rotation: np.ndarray
+    axes: np.ndarray
     achieved_goal: np.ndarray
     distance: float
     angle: float
@@ -199,9 +199,9 @@ class CageReachEnv(ArmEnv, GoalEnv):
     def _flange(self) -> FlangeState:
         """The flange pose and its error to the target at the arm's configuration now,
         computed once per configuration (observation, reward and outcome all read it)."""
-        q = self.q
-        key = q.tobytes()  # cheaper than comparing arrays, on the hot path three times a step
+        key = self.data.qpos[self._qpos_index].tobytes()  # cheaper than comparing arrays, three times a step
         if key != self._flange_key:
+            q = self.q
             pose = self.robot.fk(q)
             position, rotation = pose[:3, 3], pose[:3, :3]
             quat = np.clip(matrix_to_quaternion(rotation), -1.0, 1.0) if self.goal == "pose" else None
@@ -210,14 +210,14 @@ class CageReachEnv(ArmEnv, GoalEnv):
             # the norm as np.linalg.norm(axis=-1) sums it (bitwise the same), without its overhead
             distance = math.sqrt(error[0] * error[0] + error[1] * error[1] + error[2] * error[2])
             angle = 0.0 if self.goal == "position" else float(quaternion_angle(quat, self._desired_goal[3:]))
-            self._flange_state = FlangeState(q, position, rotation, achieved, distance, angle)
+            axes = np.minimum(np.maximum(rotation[:, :2].T.reshape(6), -1.0), 1.0)  # unit vectors, to rounding
+            self._flange_state = FlangeState(q, position, axes, achieved, distance, angle)
             self._flange_key = key
         return self._flange_state
 
     def _get_obs(self) -> dict[str, np.ndarray]:
         flange = self._flange()
-        axes = np.minimum(np.maximum(flange.rotation[:, :2].T.reshape(6), -1.0), 1.0)  # unit vectors, to rounding
-        observation = np.concatenate([flange.q, self.qdot, flange.position, axes])
+        observation = np.concatenate([flange.q, self.qdot, flange.position, flange.axes])
         return {
             "observation": observation,
             "achieved_goal": flange.achieved_goal.copy(),

@@ -56,7 +56,12 @@ TOOL_CONTROL_MODES = (None, "position")
 DIVERGENCE_VELOCITY_FACTOR = 10.0
 JOINT_LIMIT_MARGIN = 0.1  # rad beyond its range (MuJoCo's limits are soft) at which a joint counts as diverged
 # MuJoCo's bad-qpos, bad-qvel and bad-qacc warnings, adjacent in mjtWarning
-SIMULATION_WARNINGS = slice(int(mujoco.mjtWarning.mjWARN_BADQPOS), int(mujoco.mjtWarning.mjWARN_BADQACC) + 1)
+BAD_QPOS, BAD_QVEL, BAD_QACC = (
+    int(mujoco.mjtWarning.mjWARN_BADQPOS),
+    int(mujoco.mjtWarning.mjWARN_BADQVEL),
+    int(mujoco.mjtWarning.mjWARN_BADQACC),
+)
+SIMULATION_WARNINGS = slice(BAD_QPOS, BAD_QACC + 1)
 
 
 class ArmEnv(gym.Env):
@@ -132,7 +137,10 @@ class ArmEnv(gym.Env):
         self._q_low, self._q_high = robot.q_lower - JOINT_LIMIT_MARGIN, robot.q_upper + JOINT_LIMIT_MARGIN
         self._arm_velocity_limits = robot.velocity_limits[: self.n_arm]
         self._arm_torque_limits = robot.torque_limits[: self.n_arm]
-        self._arm_q_lower, self._arm_q_upper = robot.q_lower[: self.n_arm], robot.q_upper[: self.n_arm]
+        self._arm_torque_lower = -self._arm_torque_limits
+        # rows: the upper, then the lower limit, and the sign of the way towards each
+        self._arm_limits = np.stack([robot.q_upper[: self.n_arm], robot.q_lower[: self.n_arm]])
+        self._limit_signs = np.array([[1.0], [-1.0]])
         self._braking = 2.0 * self.max_joint_acceleration
         self._acc_command = np.zeros(model.nv)
         self._torque = np.zeros(model.nv)
@@ -292,9 +300,10 @@ class ArmEnv(gym.Env):
             acc = action * self.max_joint_acceleration
         else:
             acc = (action * vmax - qdot) / self.control_dt
-        up = np.minimum(vmax, np.sqrt(self._braking * np.maximum(self._arm_q_upper - q, 0.0)))
-        down = np.minimum(vmax, np.sqrt(self._braking * np.maximum(q - self._arm_q_lower, 0.0)))
-        return np.minimum(np.maximum(acc, (-down - qdot) / self.control_dt), (up - qdot) / self.control_dt)
+        room = np.maximum(self._limit_signs * (self._arm_limits - q), 0.0)  # distance left to each limit
+        speed = np.minimum(vmax, np.sqrt(self._braking * room))  # the most speed towards it
+        upper, lower = (self._limit_signs * speed - qdot) / self.control_dt
+        return np.minimum(np.maximum(acc, lower), upper)
 
     def _command_tool(self, action: float) -> None:
         """The gripper's servo target: -1 its lowest ctrl (closed), +1 its highest (open)."""
@@ -307,8 +316,9 @@ class ArmEnv(gym.Env):
         torque = self._torque
         mujoco.mj_mulM(self.model, self.data, torque, self._acc_command)
         torque += self.data.qfrc_bias - self.data.qfrc_passive
-        limits = self._arm_torque_limits
-        self.data.ctrl[self._motor_index] = np.minimum(np.maximum(torque[self._arm_dof_index], -limits), limits)
+        self.data.ctrl[self._motor_index] = np.minimum(
+            np.maximum(torque[self._arm_dof_index], self._arm_torque_lower), self._arm_torque_limits
+        )
 
     def do_simulation(self, action: np.ndarray) -> bool:
         """Run one control step; returns False (and restores the state) if it diverged."""
@@ -341,7 +351,7 @@ class ArmEnv(gym.Env):
     def _diverged(self) -> bool:
         """Whether the step just taken diverged (see the module docstring)."""
         data, counts = self.data, self._warning_counts
-        if counts[SIMULATION_WARNINGS].any():
+        if counts[BAD_QPOS] or counts[BAD_QVEL] or counts[BAD_QACC]:
             return True  # MuJoCo found a bad qpos, qvel or qacc and reset the simulation itself
         if not math.isfinite(data.qpos @ data.qpos + data.qvel @ data.qvel):
             return True  # a NaN or inf (or a number beyond 1e150) in the state

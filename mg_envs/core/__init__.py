@@ -1,4 +1,5 @@
-"""MuJoCo plumbing shared by the arm tasks: the base env, scene building and rendering."""
+"""MuJoCo plumbing shared by the tasks: the base arm env (joint groups, computed torque), scene
+building, rendering and the validation of what users pass in."""
 
 from mg_envs.core.arm_env import ArmEnv
 from mg_envs.core.scene import Obstacle, arm_scene

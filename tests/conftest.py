@@ -3,6 +3,8 @@
 import pytest
 import torch
 
+import mg_envs  # noqa: F401  (first: on a machine without a display it sets MUJOCO_GL=egl before a test imports mujoco)
+
 
 @pytest.fixture
 def one_torch_thread():

@@ -136,8 +136,6 @@ class ArmEnv(gym.Env):
         self._runaway_speed = DIVERGENCE_VELOCITY_FACTOR * robot.velocity_limits
         self._q_low, self._q_high = robot.q_lower - JOINT_LIMIT_MARGIN, robot.q_upper + JOINT_LIMIT_MARGIN
         self._arm_velocity_limits = robot.velocity_limits[: self.n_arm]
-        self._arm_torque_limits = robot.torque_limits[: self.n_arm]
-        self._arm_torque_lower = -self._arm_torque_limits
         # rows: the upper, then the lower limit, and the sign of the way towards each
         self._arm_limits = np.stack([robot.q_upper[: self.n_arm], robot.q_lower[: self.n_arm]])
         self._limit_signs = np.array([[1.0], [-1.0]])
@@ -174,9 +172,14 @@ class ArmEnv(gym.Env):
         if missing:
             raise ValueError(f"the scene has no motor on joints {missing}")
         motors = np.asarray([by_dof[dof] for dof in self.arm_dof_ids])
-        servos = [arm_joints[i] for i, a in enumerate(motors) if self.model.actuator_biastype[a]]
+        model = self.model
+        servos = [arm_joints[i] for i, a in enumerate(motors) if model.actuator_biastype[a]]
         if servos:
             raise ValueError(f"arm joints {servos} have servos, not motors: computed torque needs motors")
+        limited = model.actuator_ctrllimited[motors] | model.actuator_forcelimited[motors]
+        unlimited = [joint for joint, has_limit in zip(arm_joints, limited) if not has_limit]
+        if unlimited:
+            raise ValueError(f"the motors of arm joints {unlimited} have no ctrlrange or forcerange: no torque limit")
         return motors
 
     def _tool_servo_actuator(self) -> int:
@@ -312,13 +315,12 @@ class ArmEnv(gym.Env):
 
     def _apply_computed_torque(self) -> None:
         """tau = M a* + c - tau_passive on the robot's motors (after mj_step1), a* the
-        commanded acceleration of this step."""
+        commanded acceleration of this step; MuJoCo clips it to the motors' ranges, the torque
+        limits (`_arm_motors` checks that every arm motor has one)."""
         torque = self._torque
         mujoco.mj_mulM(self.model, self.data, torque, self._acc_command)
         torque += self.data.qfrc_bias - self.data.qfrc_passive
-        self.data.ctrl[self._motor_index] = np.minimum(
-            np.maximum(torque[self._arm_dof_index], self._arm_torque_lower), self._arm_torque_limits
-        )
+        self.data.ctrl[self._motor_index] = torque[self._arm_dof_index]
 
     def do_simulation(self, action: np.ndarray) -> bool:
         """Run one control step; returns False (and restores the state) if it diverged."""

@@ -1,6 +1,7 @@
 """The base arm env: computed-torque execution of joint accelerations and velocities, the
 velocity limits, divergence handling and state get/set, on the real 7-DoF arm in MuJoCo."""
 
+import mujoco
 import numpy as np
 import pytest
 from support.arm_tasks import JointStateTask
@@ -149,6 +150,10 @@ def test_bad_arguments_are_rejected():
         ArmEnv(robot, model, control="acceleration", control_dt=0.004, render_mode="rgb_array", width=0)
     with pytest.raises(ValueError, match="exceeds the offscreen buffer 1024 x 1024"):
         ArmEnv(robot, model, control="acceleration", control_dt=0.004, render_mode="rgb_array", width=1920)
+    spec = arm_scene(robot)
+    spec.actuators[2].ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE  # MuJoCo then clips nothing
+    with pytest.raises(ValueError, match=r"the motors of arm joints \('j3',\)|\['j3'\] have no ctrlrange"):
+        ArmEnv(robot, spec.compile(), control="acceleration", control_dt=0.004)
     with pytest.raises(ValueError, match="expected qpos"):
         env = FreeArm()
         env.set_state(np.zeros(3), np.zeros(7))

@@ -16,25 +16,30 @@ class UsageError(ValueError):
     """A command-line value that the command cannot use."""
 
 
+def _number(text: str, kind: type, lowest: float, what: str):
+    """`kind(text)` if it is >= `lowest`, else an argparse error saying what is expected."""
+    try:
+        value = kind(text)
+    except ValueError:
+        value = None
+    if value is None or not value >= lowest:
+        raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}")
+    return value
+
+
 def positive_int(text: str) -> int:
     """An argparse type: an integer >= 1."""
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
+    return _number(text, int, 1, "an integer >= 1")
 
 
 def seed_int(text: str) -> int:
     """An argparse type: a seed, an integer >= 0 (numpy and gymnasium reject negative seeds)."""
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
-    return value
+    return _number(text, int, 0, "an integer >= 0")
 
 
 def positive_float(text: str) -> float:
     """An argparse type: a finite number > 0."""
-    value = float(text)
+    value = _number(text, float, -math.inf, "a finite number > 0")
     if not 0 < value < math.inf:
         raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
     return value

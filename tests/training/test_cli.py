@@ -94,36 +94,28 @@ def test_bench_cep_ablation_counts_successes_per_setting(tmp_path):
         (["record", "mg/CageReach-v0", "--policy", "cep", "--policy-kwargs", '{"particles": 0}'], "policy 'cep' with"),
         (["record", "mg/CageReach-v0", "--out", "x.txt"], "--out must name a .gif file"),
         (["bench", "env", "--envs", "mg/Nope-v0"], "unknown env ids ['mg/Nope-v0']"),
-    ],
-)
-def test_bad_arguments_are_usage_errors_not_tracebacks(argv, message, capsys):
-    with pytest.raises(SystemExit) as exit_info:
-        main(argv)
-    assert exit_info.value.code == 2
-    assert capsys.readouterr().err.startswith(f"mg: error: {message}")
-
-
-@pytest.mark.parametrize(
-    "argv, message",
-    [
-        (["bench", "env", "--steps", "-5"], "bench env: argument --steps: must be >= 1, got -5"),
-        (["bench", "cep", "--threads", "0"], "bench cep: argument --threads: must be >= 1, got 0"),
-        (["bench", "cep", "--states", "0"], "bench cep: argument --states: must be >= 1"),
-        (["bench", "cep", "--repeats", "0"], "bench cep: argument --repeats: must be >= 1"),
+        # argument values argparse rejects: the subcommand is named
+        (["bench", "env", "--steps", "-5"], "bench env: argument --steps: must be an integer >= 1, got '-5'"),
+        (["bench", "cep", "--threads", "0"], "bench cep: argument --threads: must be an integer >= 1, got '0'"),
+        (["bench", "cep", "--states", "0"], "bench cep: argument --states: must be an integer >= 1"),
+        (["bench", "cep", "--repeats", "0"], "bench cep: argument --repeats: must be an integer >= 1"),
         (["bench", "cep", "--device", "bogus"], "bench cep: argument --device: 'bogus' is not a torch device"),
-        (["eval", "cage", "--particles", "0"], "eval cage: argument --particles: must be >= 1"),
-        (["eval", "cage", "--steps", "0"], "eval cage: argument --steps: must be >= 1"),
-        (["eval", "cage", "--seed", "-1"], "eval cage: argument --seed: must be >= 0"),
-        (["eval", "lasa-s2", "--iterations", "-1"], "eval lasa-s2: argument --iterations: must be >= 1"),
+        (["eval", "cage", "--particles", "0"], "eval cage: argument --particles: must be an integer >= 1"),
+        (["eval", "cage", "--steps", "0"], "eval cage: argument --steps: must be an integer >= 1"),
+        (["eval", "cage", "--seed", "-1"], "eval cage: argument --seed: must be an integer >= 0, got '-1'"),
+        (["eval", "lasa-s2", "--iterations", "-1"], "eval lasa-s2: argument --iterations: must be an integer >= 1"),
         (["eval", "lasa-s2", "--radius", "-1"], "eval lasa-s2: argument --radius: must be a finite number > 0"),
+        (["eval", "lasa-s2", "--radius", "inf"], "eval lasa-s2: argument --radius: must be a finite number > 0"),
         (["eval", "lasa-s2", "--radius", "3.2"], "eval lasa-s2: argument --radius: must be below pi"),
-        (["eval", "lasa-2d", "--iterations", "0"], "eval lasa-2d: argument --iterations: must be >= 1"),
-        (["record", "mg/CageReach-v0", "--seed", "-3"], "record: argument --seed: must be >= 0"),
-        (["demo", "--seed", "x"], "demo: argument --seed: invalid seed_int value: 'x'"),
+        (["eval", "lasa-2d", "--iterations", "0"], "eval lasa-2d: argument --iterations: must be an integer >= 1"),
+        (["record", "mg/CageReach-v0", "--seed", "-3"], "record: argument --seed: must be an integer >= 0"),
+        (["demo", "--seed", "x"], "demo: argument --seed: must be an integer >= 0, got 'x'"),
+        (["record", "mg/CageReach-v0", "--steps", "1.5"], "record: argument --steps: must be an integer >= 1"),
         (["bench", "nothing"], "bench: argument target: invalid choice: 'nothing'"),
     ],
 )
-def test_bad_option_values_are_usage_errors_before_any_work(argv, message, capsys):
+def test_bad_arguments_are_usage_errors_before_any_work(argv, message, capsys):
+    """The last line of stderr (argparse prints the usage first) says what is wrong, exit 2."""
     with pytest.raises(SystemExit) as exit_info:
         main(argv)
     assert exit_info.value.code == 2

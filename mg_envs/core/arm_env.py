@@ -143,7 +143,7 @@ class ArmEnv(gym.Env):
         self._acc_command = np.zeros(model.nv)
         self._torque = np.zeros(model.nv)
         self._qpos_before, self._qvel_before = np.zeros(model.nq), np.zeros(model.nv)
-        self._warning_counts = self.data.warning.number  # a live view of MuJoCo's warning counters
+        self._view_data()
         self._no_contacts = np.zeros((0, 2), dtype=int)
         self._step_contacts = self._no_contacts
         self._arm_slice = slice(0, self.n_arm)
@@ -305,8 +305,8 @@ class ArmEnv(gym.Env):
             acc = (action * vmax - qdot) / self.control_dt
         room = np.maximum(self._limit_signs * (self._arm_limits - q), 0.0)  # distance left to each limit
         speed = np.minimum(vmax, np.sqrt(self._braking * room))  # the most speed towards it
-        upper, lower = (self._limit_signs * speed - qdot) / self.control_dt
-        return np.minimum(np.maximum(acc, lower), upper)
+        bounds = (self._limit_signs * speed - qdot) / self.control_dt  # rows: upper, lower
+        return np.minimum(np.maximum(acc, bounds[1]), bounds[0])
 
     def _command_tool(self, action: float) -> None:
         """The gripper's servo target: -1 its lowest ctrl (closed), +1 its highest (open)."""
@@ -319,8 +319,8 @@ class ArmEnv(gym.Env):
         limits (`_arm_motors` checks that every arm motor has one)."""
         torque = self._torque
         mujoco.mj_mulM(self.model, self.data, torque, self._acc_command)
-        torque += self.data.qfrc_bias - self.data.qfrc_passive
-        self.data.ctrl[self._motor_index] = torque[self._arm_dof_index]
+        torque += self._qfrc_bias - self._qfrc_passive
+        self._ctrl[self._motor_index] = torque[self._arm_dof_index]
 
     def do_simulation(self, action: np.ndarray) -> bool:
         """Run one control step; returns False (and restores the state) if it diverged."""
@@ -361,10 +361,17 @@ class ArmEnv(gym.Env):
         runaway = (np.abs(data.qvel[self._dof_index]) > self._runaway_speed).any()
         return bool(runaway or ((q < self._q_low) | (q > self._q_high)).any())
 
+    def _view_data(self) -> None:
+        """Live views of the MuJoCo data arrays the step reads and writes (a view costs less to
+        use than the attribute lookup that makes one), taken again after unpickling."""
+        data = self.data
+        self._warning_counts = data.warning.number
+        self._qfrc_bias, self._qfrc_passive, self._ctrl = data.qfrc_bias, data.qfrc_passive, data.ctrl
+
     def __setstate__(self, state: dict[str, Any]) -> None:
-        """An unpickled env views the warning counters of its own (unpickled) MuJoCo data."""
+        """An unpickled env views its own (unpickled) MuJoCo data."""
         self.__dict__.update(state)
-        self._warning_counts = self.data.warning.number
+        self._view_data()
 
     def step(self, action):
         action = validated_action(action, self.action_space.shape)

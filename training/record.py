@@ -87,7 +87,7 @@ def record(
     try:
         try:
             controller = factory(env, seed, **(policy_kwargs or {}))
-        except (TypeError, ValueError) as error:
+        except (TypeError, ValueError, FileNotFoundError) as error:  # arguments the factory rejects
             raise UsageError(f"policy {policy!r} with {policy_kwargs or {}}: {error}") from None
         obs, _ = env.reset(seed=seed)
         recording = record_episode(env, controller, obs, max_steps, frame_every)

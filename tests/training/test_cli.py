@@ -9,6 +9,8 @@ import pytest
 from training.arguments import parse_list, parse_scenes
 from training.cli import main
 
+ENV_S2 = "mg/S2VectorField-v0"
+
 
 def read(path):
     document = json.loads(path.read_text())
@@ -93,6 +95,7 @@ def test_bench_cep_ablation_counts_successes_per_setting(tmp_path):
         (["record", "mg/CageReach-v0", "--size", "5000"], "cannot make mg/CageReach-v0 with"),
         (["record", "mg/CageReach-v0", "--policy", "cep", "--policy-kwargs", '{"particles": 0}'], "policy 'cep' with"),
         (["record", "mg/CageReach-v0", "--out", "x.txt"], "--out must name a .gif file"),
+        (["record", ENV_S2, "--policy", "field", "--policy-kwargs", '{"checkpoint": "no.pt"}'], "policy 'field' with"),
         (["bench", "env", "--envs", "mg/Nope-v0"], "unknown env ids ['mg/Nope-v0']"),
         # argument values argparse rejects: the subcommand is named
         (["bench", "env", "--steps", "-5"], "bench env: argument --steps: must be an integer >= 1, got '-5'"),

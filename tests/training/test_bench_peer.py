@@ -38,7 +38,7 @@ def python_without_gymnasium(tmp_path: Path) -> str:
         (["--peer-python", sys.executable], "--peer-python needs --peer ENV_ID"),
         (["--rounds", "3"], "--rounds needs --peer ENV_ID"),
         (["--peer", PEER, "--peer-python", "/no/such/bin/python"], "--peer-python /no/such/bin/python: no such"),
-        (["--peer", PEER, "--rounds", "0"], "bench env: argument --rounds: must be >= 1"),
+        (["--peer", PEER, "--rounds", "0"], "bench env: argument --rounds: must be an integer >= 1"),
     ],
 )
 def test_bad_peer_arguments_are_usage_errors(extra, message, capsys):

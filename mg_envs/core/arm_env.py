@@ -31,8 +31,8 @@ MuJoCo's soft limit constraint, whose impulse the computed torque does not see a
 threw the other joints past their velocity limits (1.7x with random actions).
 
 A control step is flagged as diverged (`info["diverged"]`, the state restored to the one before
-the step where that one was finite, the episode terminated) when the state is not finite, MuJoCo raised a bad-qpos,
-bad-qvel or bad-qacc warning during it (MuJoCo then resets the simulation by itself), a joint
+the step where that one was finite, the episode terminated) when the state is not finite,
+MuJoCo raised a bad-qpos, bad-qvel or bad-qacc warning during it (MuJoCo then resets the simulation by itself), a joint
 is faster than `DIVERGENCE_VELOCITY_FACTOR` times its velocity limit, or a joint is more than
 `JOINT_LIMIT_MARGIN` beyond its range: so the arm's state always lies in the bounds the tasks
 give their observation spaces.
@@ -48,7 +48,7 @@ import mujoco
 import numpy as np
 
 from mg_envs.core.rendering import SceneRenderer, check_image_size, check_render_mode
-from mg_envs.core.validation import validated_action
+from mg_envs.core.validation import require_finite, validated_action
 from mg_envs.robots import Robot
 
 CONTROL_MODES = ("acceleration", "velocity")
@@ -224,7 +224,7 @@ class ArmEnv(gym.Env):
             raise ValueError(
                 f"expected qpos ({self.model.nq},) and qvel ({self.model.nv},), got {qpos.shape} and {qvel.shape}"
             )
-        _require_finite(qpos=qpos, qvel=qvel)
+        require_finite(qpos=qpos, qvel=qvel)
         self.data.qpos[:], self.data.qvel[:] = qpos, qvel
         if time is not None:
             self.data.time = time
@@ -237,7 +237,7 @@ class ArmEnv(gym.Env):
 
     def set_robot_state(self, q: np.ndarray, qdot: np.ndarray | None = None) -> None:
         """Set the robot's joints (and velocities, default zero), leaving the rest of the scene."""
-        _require_finite(q=q, qdot=0.0 if qdot is None else qdot)
+        require_finite(q=q, qdot=0.0 if qdot is None else qdot)
         self.data.qpos[self.qpos_ids] = q
         self.data.qvel[self.dof_ids] = 0.0 if qdot is None else qdot
         self._forward()
@@ -345,9 +345,10 @@ class ArmEnv(gym.Env):
             touching.append(self._touching_now())
         self._step_contacts = np.concatenate(touching) if touching else self._no_contacts
         if self._diverged():
+            # back to the state before the step; one written in non-finite leaves MuJoCo's reset state
             if np.isfinite(self._qpos_before).all() and np.isfinite(self._qvel_before).all():
-                self.set_state(self._qpos_before, self._qvel_before, time_before)  # else it was written in bad:
-            return False  # MuJoCo's reset state stays
+                self.set_state(self._qpos_before, self._qvel_before, time_before)
+            return False
         return True
 
     def _diverged(self) -> bool:
@@ -424,15 +425,6 @@ class ArmEnv(gym.Env):
         """Release the rendering contexts; a later `render()` opens them again."""
         if self._renderer is not None:
             self._renderer.close()
-
-
-def _require_finite(**arrays) -> None:
-    """ValueError naming the first of `arrays` with a NaN or infinite entry."""
-    for name, values in arrays.items():
-        values = np.asarray(values, dtype=float)
-        if not np.isfinite(values).all():
-            bad = np.flatnonzero(~np.isfinite(values.reshape(-1)))
-            raise ValueError(f"{name} has non-finite entries at indices {bad.tolist()}")
 
 
 def _fast_index(ids: np.ndarray) -> slice | np.ndarray:

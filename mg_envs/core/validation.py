@@ -14,7 +14,16 @@ def validated_action(action, shape: tuple[int, ...]) -> np.ndarray:
     if array.size != math.prod(shape):
         raise ValueError(f"action must have shape {shape}, got {array.shape}")
     array = array.reshape(shape)
-    if not np.isfinite(array).all():
-        bad = np.flatnonzero(~np.isfinite(array))
-        raise ValueError(f"action has non-finite entries at indices {bad.tolist()}: {array.reshape(-1)[bad].tolist()}")
+    require_finite(action=array)
     return array
+
+
+def require_finite(**arrays) -> None:
+    """ValueError naming the first of `arrays` (name=values) with NaN or infinite entries,
+    their flat indices and values."""
+    for name, values in arrays.items():
+        values = np.asarray(values, dtype=float)
+        if not np.isfinite(values).all():
+            flat = values.reshape(-1)
+            bad = np.flatnonzero(~np.isfinite(flat))
+            raise ValueError(f"{name} has non-finite entries at indices {bad.tolist()}: {flat[bad].tolist()}")

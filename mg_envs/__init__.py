@@ -21,3 +21,9 @@ register(
     max_episode_steps=1000,  # 10 s at dt 0.01: four times the 2.5 s of the LASA demonstrations
     kwargs={"shape": "NShape", "goal": [0.0, 0.0, 1.0], "start": "demo"},
 )
+
+register(
+    id="mg/SE2Peg-v0",
+    entry_point="mg_envs.se2_peg:SE2PegEnv",
+    max_episode_steps=1000,  # 10 s at 100 Hz
+)

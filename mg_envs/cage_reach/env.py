@@ -12,6 +12,7 @@ import numpy as np
 from mg_envs.cage_reach.scenes import ReachScene, check_reachable, load_scene
 from mg_envs.core.arm_env import ArmEnv
 from mg_envs.core.goal_env import GoalEnv
+from mg_envs.core.rewards import reach_reward
 from mg_envs.core.scene import arm_scene, geom_ids
 from mg_envs.lie.numpy_fast import quaternion_angle
 from mg_envs.robots import load_robot
@@ -22,13 +23,7 @@ START_SPREAD = 0.25
 START_CLEARANCE = 0.02
 POSITION_TOLERANCE = 0.01
 ANGLE_TOLERANCE = 0.05
-REWARD_LENGTH_SCALE = 0.1
 WORKSPACE_HALF_WIDTH = 1.5  # m: the flange stays in this cube around the base (reach 1.31 m)
-
-
-def reach_reward(distance: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """exp(-d / 0.1 - theta): 1 at the target, positive everywhere."""
-    return np.exp(-distance / REWARD_LENGTH_SCALE - angle)
 
 
 def matrix_to_quaternion(rotation: np.ndarray) -> np.ndarray:

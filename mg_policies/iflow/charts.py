@@ -310,8 +310,56 @@ class SE3Chart(_RigidChart):
     position_dim = 3
 
 
-Chart = S2Chart | SO2Chart | SO3Chart | SE2Chart | SE3Chart
-CHARTS = {"s2": S2Chart, "so2": SO2Chart, "so3": SO3Chart, "se2": SE2Chart, "se3": SE3Chart}
+class EuclideanChart:
+    """Rⁿ in a box around the goal, e.g. a robot's joint space (the configuration-space baseline
+    of the peg task, thesis Sec. 3.4.2): x̂ = S·(x − goal) with Sᵢ = π/bᵢ for the box
+    |xᵢ − goalᵢ| < bᵢ (``half_extents``, one per coordinate), so that the box reads π as the
+    rigid charts' does; α = Πᵢ max(0, 1 − x̂ᵢ²/π²) (``alpha_jacobian_bound`` 2, by the proof in
+    ``_RigidChart`` with one block per coordinate). Nothing is excluded: the flow is the
+    identity outside the box. Velocities are ẋ = x̂̇/S; ``retract`` is x + v·dt."""
+
+    kind = "euclidean"
+    alpha_jacobian_bound = 2.0
+
+    def __init__(self, *, half_extents: Sequence[float]):
+        bounds = [float(b) for b in half_extents]
+        if not bounds or not all(b > 0 for b in bounds):
+            raise ValueError(f"half_extents must be positive numbers, one per coordinate, got {bounds}")
+        self.dim = len(bounds)
+        self.point_shape = (self.dim,)
+        self.config = {"kind": self.kind, "half_extents": bounds}
+        self._scale = torch.tensor([math.pi / b for b in bounds], dtype=torch.float64)
+
+    def log(self, x: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+        return (x - goal) * self._scale.to(x)
+
+    def exp(self, x_hat: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+        return goal + x_hat / self._scale.to(x_hat)
+
+    def velocity(self, x_hat: torch.Tensor, x_hat_dot: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+        return x_hat_dot / self._scale.to(x_hat_dot)
+
+    def retract(self, x: torch.Tensor, v: torch.Tensor, dt: float) -> torch.Tensor:
+        return x + v * dt
+
+    def alpha_and_grad(self, x_hat: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        return quadratic_box_alpha(x_hat, torch.full_like(x_hat[..., :1], math.pi))
+
+    def alpha(self, x_hat: torch.Tensor) -> torch.Tensor:
+        return self.alpha_and_grad(x_hat)[0]
+
+    def excluded(self, x_hat: torch.Tensor) -> torch.Tensor:
+        return torch.zeros(x_hat.shape[:-1], dtype=torch.bool, device=x_hat.device)
+
+    def validate(self, points: torch.Tensor, name: str = "points") -> None:
+        """Raise ``ValueError`` unless ``points`` are finite (..., n) arrays."""
+        _check_points(points, self.point_shape, name)
+
+
+Chart = S2Chart | SO2Chart | SO3Chart | SE2Chart | SE3Chart | EuclideanChart
+CHARTS = {
+    "s2": S2Chart, "so2": SO2Chart, "so3": SO3Chart, "se2": SE2Chart, "se3": SE3Chart, "euclidean": EuclideanChart,
+}  # fmt: skip
 
 
 def chart_from_config(config: dict) -> Chart:

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from mg_envs.lie import s2, se2, se3, so2, so3
-from mg_policies.iflow import S2Chart, SE2Chart, SE3Chart, SO2Chart, SO3Chart
+from mg_policies.iflow import EuclideanChart, S2Chart, SE2Chart, SE3Chart, SO2Chart, SO3Chart
 
 
 @dataclass
@@ -34,8 +34,26 @@ class Manifold:
         )
         return torch.cat([rho, angles], -1)
 
+    def random_outside(self, n: int, generator: torch.Generator) -> torch.Tensor:
+        """Chart coordinates on or just beyond the cover's boundary (the rotation part's norm
+        π(1 + 1e-12); for the box of Rⁿ, one coordinate at ±π(1 + 1e-12))."""
+        coords = self.random_coords(n, generator, max_angle=math.pi)
+        if self.name == "euclidean":
+            which = torch.randint(self.chart.dim, (n,), generator=generator)
+            coords[torch.arange(n), which] = math.pi * (1 + 1e-12) * coords[torch.arange(n), which].sign()
+            return coords
+        angle_dim = self.chart.dim - getattr(self.chart, "position_dim", 0)
+        angles = coords[:, -angle_dim:]
+        coords[:, -angle_dim:] = angles * (1 + 1e-12) * math.pi / torch.linalg.vector_norm(angles, dim=-1, keepdim=True)
+        return coords
+
 
 MANIFOLDS = {
+    "euclidean": Manifold(
+        "euclidean",
+        EuclideanChart(half_extents=(1.0, 2.0, 0.5, 3.0, 1.5)),
+        lambda n, g: torch.rand(n, 5, generator=g, dtype=torch.float64) * 2 - 1,
+    ),
     "s2": Manifold("s2", S2Chart(), lambda n, g: s2.random(n, g)),
     "so2": Manifold("so2", SO2Chart(), lambda n, g: so2.random(n, g)),
     "so3": Manifold("so3", SO3Chart(), lambda n, g: so3.random(n, g)),

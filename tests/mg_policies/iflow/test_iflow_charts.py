@@ -53,11 +53,7 @@ def test_alpha_vanishes_outside_the_cover_and_its_gradient_is_exact(manifold, ge
     # α + ‖∇α‖·‖x̂‖ stays below the bound the bounded flow relies on
     factor = alpha + torch.linalg.vector_norm(grad, dim=-1) * torch.linalg.vector_norm(x_hat, dim=-1)
     assert factor.max() <= chart.alpha_jacobian_bound + 1e-12
-    outside = manifold.random_coords(16, generator, max_angle=math.pi)
-    angle_dim = chart.dim - getattr(chart, "position_dim", 0)
-    outside[:, -angle_dim:] *= (
-        (1 + 1e-12) * math.pi / torch.linalg.vector_norm(outside[:, -angle_dim:], dim=-1, keepdim=True)
-    )
+    outside = manifold.random_outside(16, generator)
     alpha_out, grad_out = chart.alpha_and_grad(torch.cat([outside, 1.5 * outside]))
     assert (alpha_out == 0).all() and (grad_out == 0).all()
 

@@ -1,0 +1,84 @@
+"""ArmFieldPolicy: a field on the end effector's pose (via OSC) or on the joints drives the peg env."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+from mg_envs.se2_peg import scene
+from mg_policies.iflow import CouplingFlow, EuclideanChart, SE2Chart, StableVectorField, save_checkpoint
+from mg_policies.iflow.arm_policy import ArmFieldPolicy, arm_field_policy
+
+
+def latent_field(chart, gain: float = 3.0) -> StableVectorField:
+    """The stable field with Φ = identity (a zeroed coupling flow): x̂̇ = -gain·x̂, straight to the goal."""
+    flow = CouplingFlow(chart.dim)
+    for parameter in flow.parameters():
+        parameter.data.zero_()
+    return StableVectorField(chart, flow, gain=gain, learn_gain=False, speed_hidden=0)
+
+
+@pytest.fixture
+def env():
+    env = gym.make("mg/SE2Peg-v0")
+    env.reset(seed=0)
+    return env
+
+
+def start_before_the_hole(env, backoff: float) -> np.ndarray:
+    target = np.eye(4)
+    target[:2, 3], target[2, 3] = env.unwrapped.goal_pose[:2, 2] - [backoff, 0.0], scene.PLANE_Z
+    q, residual = env.unwrapped.robot.inverse_kinematics(target, env.unwrapped.goal_configuration)
+    assert residual < scene.IK_TOLERANCE
+    return q
+
+
+def run(policy, env, steps: int) -> dict:
+    for _ in range(steps):
+        _, _, terminated, _, info = env.step(policy(None))
+        assert not terminated
+    return info
+
+
+def test_task_space_latent_field_inserts_the_peg_through_osc(env):
+    env.unwrapped.set_robot_state(start_before_the_hole(env, 0.08))
+    policy = ArmFieldPolicy(latent_field(SE2Chart(half_extents=(2.5, 2.5))).double(), env, space="task")
+    info = run(policy, env, 300)
+    assert info["success"] and not info["collision"]
+
+
+def test_joint_space_latent_field_reaches_the_goal_configuration(env):
+    env.unwrapped.set_robot_state(start_before_the_hole(env, 0.05))
+    robot = env.unwrapped.robot
+    chart = EuclideanChart(half_extents=(robot.q_upper - robot.q_lower).tolist())
+    info = run(ArmFieldPolicy(latent_field(chart).double(), env, space="joint"), env, 300)
+    assert info["success"] and not info["collision"]
+    np.testing.assert_allclose(env.unwrapped.q, env.unwrapped.goal_configuration, atol=1e-3)
+
+
+def test_batched_actions_equal_single_ones_and_stay_normalised(env):
+    others = [gym.make("mg/SE2Peg-v0") for _ in range(3)]
+    for seed, other in enumerate(others):
+        other.reset(seed=seed + 1)
+    policy = ArmFieldPolicy(latent_field(SE2Chart(half_extents=(2.5, 2.5)), gain=50.0).double(), env)
+    batch = policy.actions(others)
+    for action, other in zip(batch, others):
+        np.testing.assert_allclose(action, ArmFieldPolicy(policy.field, other)(None), rtol=1e-6, atol=1e-7)
+    assert np.abs(batch).max() == pytest.approx(1.0)  # a gain of 50 saturates: scaled as a whole
+
+
+def test_factory_reads_the_space_from_the_checkpoint_and_needs_one(env, tmp_path):
+    path = tmp_path / "field.pt"
+    save_checkpoint(path, latent_field(SE2Chart(half_extents=(2.5, 2.5))), {"space": "task"})
+    policy = arm_field_policy(env, seed=0, checkpoint=str(path))
+    assert policy.space == "task" and policy.dtype == torch.float32
+    with pytest.raises(ValueError, match="needs a checkpoint"):
+        arm_field_policy(env, seed=0)
+
+
+def test_a_non_arm_env_or_an_unknown_space_is_refused(env):
+    field = latent_field(SE2Chart(half_extents=(2.5, 2.5)))
+    with pytest.raises(TypeError, match="velocity-controlled arm env"):
+        ArmFieldPolicy(field, gym.make("mg/CageReach-v0"))
+    with pytest.raises(ValueError, match="space must be one of"):
+        ArmFieldPolicy(field, env, space="chart")

@@ -105,6 +105,17 @@ def positive_int_list(text: str, what: str) -> list[int]:
     return values
 
 
+def fraction_list(text: str, what: str) -> list[float]:
+    """A comma-separated list of fractions in (0, 1], e.g. `0.01,0.1,1.0`."""
+    try:
+        values = [float(item) for item in text.split(",") if item.strip()]
+    except ValueError:
+        raise UsageError(f"{what} must be comma-separated numbers in (0, 1], got {text!r}") from None
+    if not values or not all(0 < value <= 1 for value in values):
+        raise UsageError(f"{what} must be numbers in (0, 1], got {text!r}")
+    return values
+
+
 def parse_list(text: str, allowed: tuple[str, ...] | None, what: str) -> list[str]:
     """A comma-separated list; `all` means every allowed value."""
     items = [item.strip() for item in text.split(",") if item.strip()]

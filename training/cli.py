@@ -214,6 +214,27 @@ def cmd_eval_lasa_2d(args: argparse.Namespace) -> None:
     print(f"wrote {out}/reproductions.png")
 
 
+def cmd_eval_peg(args: argparse.Namespace) -> None:
+    from pathlib import Path
+
+    from mg_envs.se2_peg.demos import peg_demonstrations
+    from training.arguments import fraction_list, parse_list
+    from training.eval_peg import MODELS, peg_jobs, plot_success_vs_data, run_peg_job
+    from training.report import report, run_metadata
+    from training.runner import run_jobs, runner_kwargs
+
+    models = parse_list(args.models, MODELS, "models")
+    fractions = fraction_list(args.data_fractions, "--data-fractions")
+    out = Path(args.out or (Path(args.json).with_suffix("") if args.json else "runs/peg"))
+    peg_demonstrations(args.demos, seed=0, workers=args.workers)  # generated (or found) once, before the fits
+    jobs = peg_jobs(models, fractions, args.seed, args.episodes, args.iterations, str(out / "checkpoints"), args.demos)
+    meta = run_metadata(args.seed, iterations=args.iterations, demos=args.demos, checkpoints=str(out / "checkpoints"))
+    rows = run_jobs(run_peg_job, jobs, desc="eval peg", unit="fit", **runner_kwargs(args))
+    report("eval peg", rows, meta, args.json)
+    plot_success_vs_data(rows, out / "success_vs_data.png")
+    print(f"wrote {out}/success_vs_data.png and the fitted fields in {out}/checkpoints")
+
+
 def lasa_radius(text: str) -> float:
     """An argparse type: a radius in (0, pi) rad, inside the first cover of S²'s chart."""
     import math
@@ -225,9 +246,7 @@ def lasa_radius(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = CommandParser(
-        prog="mg", description="mg: robot motion-generation environments and structured policies"
-    )
+    parser = CommandParser(prog="mg", description="mg: robot motion-generation environments and structured policies")
     commands = parser.add_subparsers(dest="command", required=True)
 
     commands.add_parser("list", help="print the registered mg/ environment ids").set_defaults(run=cmd_list)
@@ -243,7 +262,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--policy", default="random", help="cep, rmp, apf, random, hold or a module:function factory (default random)"
     )
     rec.add_argument("--env-kwargs", default="{}", help='env arguments as JSON, e.g. \'{"scene": "cage_2"}\'')
-    rec.add_argument("--policy-kwargs", default="{}", help='policy arguments as JSON, e.g. \'{"particles": 500}\'')
+    rec.add_argument("--policy-kwargs", default="{}", help="policy arguments as JSON, e.g. '{\"particles\": 500}'")
     rec.add_argument("--seed", type=seed_int, default=0)
     rec.add_argument("--steps", type=positive_int, default=1000, help="most env steps (default 1000)")
     rec.add_argument("--every", type=positive_int, default=10, help="env steps per GIF frame (default 10)")
@@ -279,9 +298,7 @@ def build_parser() -> argparse.ArgumentParser:
     cep.add_argument("--particles", default="2,5,10,20,50,100,500,1000,5000")
     cep.add_argument("--steps", default="1,2,3,4,5", help="optimisation steps (default 1,...,5)")
     cep.add_argument("--goal", choices=("position", "pose"), default="position")
-    cep.add_argument(
-        "--device", type=torch_device, default="cpu", help="torch device of the CEP particles (cpu, cuda)"
-    )
+    cep.add_argument("--device", type=torch_device, default="cpu", help="torch device of the CEP particles (cpu, cuda)")
     cep.add_argument("--threads", type=positive_int, default=1, help="torch CPU threads (default 1)")
     cep.add_argument("--states", type=positive_int, default=500, help="recorded states per scene (default 500)")
     cep.add_argument("--repeats", type=positive_int, default=3, help="passes over the states (default 3)")
@@ -328,6 +345,17 @@ def build_parser() -> argparse.ArgumentParser:
     lasa_2d.add_argument("--out", default=None, help="figure and reproductions (default: the JSON path without .json)")
     add_job_arguments(lasa_2d)
     lasa_2d.set_defaults(run=cmd_eval_lasa_2d)
+
+    peg = experiments.add_parser("peg", help="SE(2) peg-in-hole: success against the amount of data (thesis Fig. 3.10)")
+    peg.add_argument("--models", default="all", help="se2-bounded, se2-coupling, se2-mlp, config-space or all")
+    peg.add_argument(
+        "--data-fractions", default="0.01,0.05,0.1,0.25,0.5,1.0", help="shares of the demonstrations to fit on"
+    )
+    peg.add_argument("--demos", type=positive_int, default=1000, help="RRT-Connect demonstrations (default 1000)")
+    peg.add_argument("--iterations", type=positive_int, default=3000, help="training iterations per fit (default 3000)")
+    peg.add_argument("--out", default=None, help="figure and checkpoints (default: the JSON path without .json)")
+    add_runner_arguments(peg, episodes=100)
+    peg.set_defaults(run=cmd_eval_peg)
     return parser
 
 

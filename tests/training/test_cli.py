@@ -111,6 +111,10 @@ def test_bench_cep_ablation_counts_successes_per_setting(tmp_path):
         (["eval", "lasa-s2", "--radius", "inf"], "eval lasa-s2: argument --radius: must be a finite number > 0"),
         (["eval", "lasa-s2", "--radius", "3.2"], "eval lasa-s2: argument --radius: must be below pi"),
         (["eval", "lasa-2d", "--iterations", "0"], "eval lasa-2d: argument --iterations: must be an integer >= 1"),
+        (["eval", "peg", "--data-fractions", "0.1,0"], "--data-fractions must be numbers in (0, 1], got '0.1,0'"),
+        (["eval", "peg", "--data-fractions", "half"], "--data-fractions must be comma-separated numbers in (0, 1]"),
+        (["eval", "peg", "--models", "se2-bounded,vae"], "unknown models ['vae']"),
+        (["eval", "peg", "--demos", "0"], "eval peg: argument --demos: must be an integer >= 1"),
         (["record", "mg/CageReach-v0", "--seed", "-3"], "record: argument --seed: must be an integer >= 0"),
         (["demo", "--seed", "x"], "demo: argument --seed: must be an integer >= 0, got 'x'"),
         (["record", "mg/CageReach-v0", "--steps", "1.5"], "record: argument --steps: must be an integer >= 1"),
@@ -220,3 +224,36 @@ def test_eval_lasa_2d_rows(tmp_path):
     assert row["seds_velocity_error"] > 0 and row["mse"] > 0 and row["dtw"] > 0
     assert np.load(tmp_path / "lasa2d" / "reproductions" / "Line.npy").shape == (7, 100, 2)  # 7 demos' roll-outs
     assert (tmp_path / "lasa2d" / "reproductions.png").stat().st_size > 10_000
+
+
+def test_eval_peg_rows_figure_and_checkpoints_that_mg_record_replays(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("MG_CACHE_DIR", str(tmp_path / "cache"))
+    path = tmp_path / "peg.json"
+    argv = ["eval", "peg", "--models", "se2-mlp,config-space", "--data-fractions", "0.5,1", "--demos", "2"]
+    main([*argv, "--episodes", "2", "--iterations", "5", "--json", str(path)])
+    rows = read(path)
+    assert [(r["model"], r["data_fraction"], r["demos"]) for r in rows] == [
+        ("se2-mlp", 0.5, 1), ("se2-mlp", 1.0, 2), ("config-space", 0.5, 1), ("config-space", 1.0, 2),
+    ]  # fmt: skip
+    keys = {"model", "data_fraction", "demos", "episodes", "success", "collide", "train_time_s"}
+    assert all(set(r) == keys and r["episodes"] == 2 and 0 <= r["success"] + r["collide"] <= 1 for r in rows)
+    out = tmp_path / "peg"
+    assert (out / "success_vs_data.png").stat().st_size > 0
+    checkpoint = out / "checkpoints" / "config-space_1.pt"
+    gif = tmp_path / "peg.gif"
+    policy_kwargs = json.dumps({"checkpoint": str(checkpoint)})
+    main(
+        [
+            "record",
+            "mg/SE2Peg-v0",
+            "--policy",
+            "field",
+            "--policy-kwargs",
+            policy_kwargs,
+            "--steps",
+            "20",
+            "--out",
+            str(gif),
+        ]
+    )
+    assert iio.imread(gif, index=None).shape[0] == 3  # frames of steps 0, 10 and 20

@@ -14,8 +14,10 @@ def python_blocks() -> list[str]:
 
 def test_readme_examples_run_in_order_and_reach_their_goals(tmp_path, monkeypatch):
     """One namespace for all blocks, as a reader pasting them into one session; the CEP
-    episode reaches the target without collision and the S² field policy reaches the goal."""
+    episode reaches the target without collision, the S² field policy reaches the goal and the
+    peg's field inserts the peg without contact."""
     monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MG_CACHE_DIR", str(tmp_path / "cache"))  # the peg demonstrations
     blocks = python_blocks()
     assert len(blocks) >= 4
     namespace: dict = {}
@@ -29,4 +31,6 @@ def test_readme_examples_run_in_order_and_reach_their_goals(tmp_path, monkeypatc
     s2_policy = next(b for b in blocks if "FieldPolicy(" in b)
     assert printed[cep_episode] == ["True", "False"]  # success, collision
     assert printed[s2_policy] == ["True"]
+    peg_episode = next(b for b in blocks if "ArmFieldPolicy(field, env)" in b)
+    assert printed[peg_episode] == ["True", "False"]  # success, collision
     assert (tmp_path / "runs" / "sshape_field.pt").is_file()

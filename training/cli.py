@@ -219,20 +219,21 @@ def cmd_eval_peg(args: argparse.Namespace) -> None:
 
     from mg_envs.se2_peg.demos import peg_demonstrations
     from training.arguments import fraction_list, parse_list
-    from training.eval_peg import MODELS, peg_jobs, plot_success_vs_data, run_peg_job
+    from training.eval_peg import MODELS, peg_jobs, plot_demonstrations, plot_success_vs_data, run_peg_job
     from training.report import report, run_metadata
     from training.runner import run_jobs, runner_kwargs
 
     models = parse_list(args.models, MODELS, "models")
     fractions = fraction_list(args.data_fractions, "--data-fractions")
     out = Path(args.out or (Path(args.json).with_suffix("") if args.json else "runs/peg"))
-    peg_demonstrations(args.demos, seed=0, workers=args.workers)  # generated (or found) once, before the fits
+    demos = peg_demonstrations(args.demos, seed=0, workers=args.workers)  # generated (or found) once, before the fits
     jobs = peg_jobs(models, fractions, args.seed, args.episodes, args.iterations, str(out / "checkpoints"), args.demos)
     meta = run_metadata(args.seed, iterations=args.iterations, demos=args.demos, checkpoints=str(out / "checkpoints"))
     rows = run_jobs(run_peg_job, jobs, desc="eval peg", unit="fit", **runner_kwargs(args))
     report("eval peg", rows, meta, args.json)
     plot_success_vs_data(rows, out / "success_vs_data.png")
-    print(f"wrote {out}/success_vs_data.png and the fitted fields in {out}/checkpoints")
+    plot_demonstrations(demos, out / "demonstrations.png")
+    print(f"wrote {out}/success_vs_data.png, {out}/demonstrations.png and the fitted fields in {out}/checkpoints")
 
 
 def lasa_radius(text: str) -> float:

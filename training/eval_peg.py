@@ -161,7 +161,7 @@ def plot_success_vs_data(rows: list[dict], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figure, axis = plt.subplots(figsize=(6, 4))
+    figure, axis = plt.subplots(figsize=(7.5, 4))
     for model in dict.fromkeys(row["model"] for row in rows):
         mine = sorted((row for row in rows if row["model"] == model), key=lambda row: row["data_fraction"])
         fractions = [100 * row["data_fraction"] for row in mine]
@@ -172,9 +172,49 @@ def plot_success_vs_data(rows: list[dict], path: Path) -> None:
     axis.set_ylabel("success (solid), collision (dashed)")
     axis.set_ylim(-0.03, 1.03)
     axis.grid(alpha=0.3)
-    axis.legend()
+    axis.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
     episodes = rows[0]["episodes"] if rows else 0
     axis.set_title(f"SE(2) peg-in-hole, {episodes} starts per point")
+    figure.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+
+
+def plot_demonstrations(demos, path: Path, shown: int = 200) -> None:
+    """The tip's paths of the first `shown` demonstrations, the peg drawn every 0.3 s, and the
+    wall with its hole (Fig. 3.10, left)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+
+    from mg_envs.se2_peg import scene
+
+    figure, axis = plt.subplots(figsize=(5.5, 6))
+    for poses in demos.poses[:shown]:
+        (line,) = axis.plot(poses[:, 0, 2], poses[:, 1, 2], lw=0.7, alpha=0.7)
+        for pose in poses[::30]:
+            start, direction = pose[:2, 2], pose[:2, 0]
+            end = start + scene.PEG_LENGTH * direction
+            axis.plot([start[0], end[0]], [start[1], end[1]], color=line.get_color(), lw=2, alpha=0.35)
+    low, high = scene.WALL_Y_RANGE
+    hole_low = scene.HOLE_CENTER_Y - scene.hole_half_width()
+    hole_high = scene.HOLE_CENTER_Y + scene.hole_half_width()
+    front, depth, thickness = scene.WALL_FRONT_X, scene.HOLE_DEPTH, scene.WALL_THICKNESS
+    for x, y, width, height in (
+        (front, low, thickness, hole_low - low),
+        (front, hole_high, thickness, high - hole_high),
+        (front + depth, hole_low, thickness - depth, hole_high - hole_low),
+    ):
+        axis.add_patch(Rectangle((x, y), width, height, color="0.55"))
+    axis.plot(*demos.goal_pose[:2, 2], "k*", markersize=8)
+    axis.set_aspect("equal")
+    axis.set_xlim(-0.3, 1.1)
+    axis.set_xlabel("x (m)")
+    axis.set_ylabel("y (m)")
+    axis.set_title(f"RRT-Connect demonstrations: {min(shown, len(demos))} of {len(demos)} (peg every 0.3 s)")
     figure.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=120)

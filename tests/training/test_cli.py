@@ -238,7 +238,7 @@ def test_eval_peg_rows_figure_and_checkpoints_that_mg_record_replays(tmp_path, m
     keys = {"model", "data_fraction", "demos", "episodes", "success", "collide", "train_time_s"}
     assert all(set(r) == keys and r["episodes"] == 2 and 0 <= r["success"] + r["collide"] <= 1 for r in rows)
     out = tmp_path / "peg"
-    assert (out / "success_vs_data.png").stat().st_size > 0
+    assert (out / "success_vs_data.png").stat().st_size > 0 and (out / "demonstrations.png").stat().st_size > 0
     checkpoint = out / "checkpoints" / "config-space_1.pt"
     gif = tmp_path / "peg.gif"
     policy_kwargs = json.dumps({"checkpoint": str(checkpoint)})

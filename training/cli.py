@@ -236,6 +236,25 @@ def cmd_eval_peg(args: argparse.Namespace) -> None:
     print(f"wrote {out}/success_vs_data.png, {out}/demonstrations.png and the fitted fields in {out}/checkpoints")
 
 
+def cmd_train_iflow(args: argparse.Namespace) -> None:
+    from training.train_iflow import train_iflow
+
+    config = train_iflow(
+        args.demos,
+        args.format,
+        args.chart,
+        args.goal,
+        args.dt,
+        args.out,
+        args.model,
+        args.iterations,
+        args.steps,
+        args.seed,
+    )
+    print(f"velocity MSE {config['mse_before']:.4g} -> {config['mse_after']:.4g}; wrote {args.out}")
+    print(f"goal: {config['goal']}")
+
+
 def lasa_radius(text: str) -> float:
     """An argparse type: a radius in (0, pi) rad, inside the first cover of S²'s chart."""
     import math
@@ -306,6 +325,25 @@ def build_parser() -> argparse.ArgumentParser:
     cep.add_argument("--ablation", action="store_true", help="also the particles x steps success table (Table 4.6)")
     add_runner_arguments(cep, episodes=10)
     cep.set_defaults(run=cmd_bench_cep)
+
+    train = commands.add_parser("train", help="training")
+    trainers = train.add_subparsers(dest="trainer", required=True)
+    iflow = trainers.add_parser("iflow", help="a stable vector field from your demonstrations (.npy / .npz)")
+    iflow.add_argument("--demos", required=True, help="a .npy (N, T, ...) or .npz (one array per trajectory)")
+    iflow.add_argument(
+        "--format", choices=("matrix", "xyzrpy"), default="matrix", help="points or x,y,z,roll,pitch,yaw rows"
+    )
+    iflow.add_argument("--chart", choices=("s2", "se2", "se3"), required=True, help="the manifold of the points")
+    iflow.add_argument(
+        "--goal", default="mean-final", help="mean-final (Karcher mean of the last points) or a .npy point"
+    )
+    iflow.add_argument("--dt", type=positive_float, default=0.01, help="seconds between points (default 0.01)")
+    iflow.add_argument("--model", choices=("bounded", "coupling", "mlp"), default="bounded")
+    iflow.add_argument("--iterations", type=positive_int, default=3000, help="training iterations (default 3000)")
+    iflow.add_argument("--steps", type=positive_int, default=20, help="Euler steps of the bounded flow (default 20)")
+    iflow.add_argument("--seed", type=seed_int, default=0)
+    iflow.add_argument("--out", required=True, help="the checkpoint to write (.pt)")
+    iflow.set_defaults(run=cmd_train_iflow)
 
     evaluate = commands.add_parser("eval", help="experiments")
     experiments = evaluate.add_subparsers(dest="experiment", required=True)

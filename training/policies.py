@@ -36,7 +36,6 @@ def policy_path(env_id: str, policy: str) -> str:
     known = policies_for(env_id)
     if policy not in known:
         raise UsageError(
-            f"policy {policy!r} does not fit {env_id}; its policies: {', '.join(known)} "
-            "(or a module:function factory)"
+            f"policy {policy!r} does not fit {env_id}; its policies: {', '.join(known)} (or a module:function factory)"
         )
     return known[policy]

@@ -132,9 +132,7 @@ class CEPReachController(ReachController):
         return best if self._in_numpy else best.cpu().double().numpy()
 
 
-def cep_policy(
-    env: gym.Env, seed: int, device: str = "cpu", energies: dict | None = None, **optimiser
-) -> ReachPolicy:
+def cep_policy(env: gym.Env, seed: int, device: str = "cpu", energies: dict | None = None, **optimiser) -> ReachPolicy:
     """CEP as a policy of a CageReach env, with `OptimiserConfig(**optimiser)` (particles,
     steps, method, ...) and `ReachEnergies(**energies)`; `seed` seeds its sampler (the
     runner's factory signature, `training.runner`)."""

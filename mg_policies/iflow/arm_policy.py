@@ -57,29 +57,31 @@ class ArmFieldPolicy:
             task = OSC_TASKS[tuple(inner.goal_pose.shape)]
             self.osc = OperationalSpaceController(inner.robot, task=task, rest=inner.goal_configuration)
 
-    def _velocities(self, points: np.ndarray) -> np.ndarray:
-        """The field at a batch of points (float64 out)."""
+    def _velocities(self, points: np.ndarray, goal: np.ndarray | None) -> np.ndarray:
+        """The field at a batch of points towards `goal` (default the env's), float64 out."""
+        goal = self.goal if goal is None else torch.as_tensor(np.asarray(goal, dtype=float), dtype=self.dtype)
         with torch.no_grad():
             x = torch.as_tensor(points, dtype=self.dtype)
-            return self.field.velocity(x, self.goal.expand_as(x)).to(torch.float64).numpy()
+            return self.field.velocity(x, goal.expand_as(x)).to(torch.float64).numpy()
 
     def _normalised(self, joint_velocity: np.ndarray) -> np.ndarray:
         action = joint_velocity / self.velocity_limits
         return (action / max(1.0, float(np.abs(action).max()))).astype(np.float32)
 
-    def actions(self, envs: Sequence[gym.Env]) -> np.ndarray:
-        """The actions of several envs (B, n_arm) from one batched field query."""
+    def actions(self, envs: Sequence[gym.Env], goal: np.ndarray | None = None) -> np.ndarray:
+        """The actions of several envs (B, n_arm) from one batched field query, towards `goal`
+        (default the env's: its goal pose, or its goal configuration in joint space)."""
         inners = [env.unwrapped for env in envs]
         qs = np.stack([inner.q[: inner.n_arm] for inner in inners])
         if self.space == "joint":
-            return np.stack([self._normalised(v) for v in self._velocities(qs)])
-        twists = self._velocities(np.stack([inner.tip_pose() for inner in inners]))
+            return np.stack([self._normalised(v) for v in self._velocities(qs, goal)])
+        twists = self._velocities(np.stack([inner.tip_pose() for inner in inners]), goal)
         return np.stack([self._normalised(self.osc.joint_velocity(q, v)) for q, v in zip(qs, twists)])
 
-    def __call__(self, obs=None) -> np.ndarray:
-        """The action for the policy's own env now: it reads the state (the pose and joints the
-        observation holds) from the env, at full precision."""
-        return self.actions([self.env])[0]
+    def __call__(self, obs=None, goal: np.ndarray | None = None) -> np.ndarray:
+        """The action for the policy's own env now, towards `goal` (default the env's): it reads
+        the state (the pose and joints the observation holds) from the env, at full precision."""
+        return self.actions([self.env], goal)[0]
 
 
 def arm_field_policy(env: gym.Env, seed: int, checkpoint: str | None = None) -> ArmFieldPolicy:

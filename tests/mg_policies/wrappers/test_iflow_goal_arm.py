@@ -1,0 +1,103 @@
+"""`IFlowGoal` on the peg task: the agent's action offsets the goal pose of a field on SE(2)."""
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from gymnasium.utils.env_checker import check_env as gymnasium_check_env
+
+from mg_envs.lie import se2
+from mg_envs.se2_peg import scene
+from mg_policies.iflow import (
+    CouplingFlow,
+    EuclideanChart,
+    SE2Chart,
+    StableVectorField,
+    load_checkpoint,
+    save_checkpoint,
+)
+from mg_policies.iflow.arm_policy import ArmFieldPolicy
+from mg_policies.wrappers import IFlowGoal
+
+ENV_ID = "mg/SE2Peg-v0"
+
+
+def latent_checkpoint(path, chart, space="task"):
+    """The stable field with Φ = identity (a zeroed coupling flow), gain 3, saved as a checkpoint."""
+    flow = CouplingFlow(chart.dim)
+    for parameter in flow.parameters():
+        parameter.data.zero_()
+    field = StableVectorField(chart, flow, gain=3.0, learn_gain=False, speed_hidden=0).double()
+    save_checkpoint(path, field, {"space": space})
+    return str(path)
+
+
+@pytest.fixture
+def checkpoint(tmp_path):
+    return latent_checkpoint(tmp_path / "field.pt", SE2Chart(half_extents=(1.5, 1.5)))
+
+
+def start_before_the_hole(env, backoff: float = 0.3) -> None:
+    inner = env.unwrapped
+    target = np.eye(4)
+    target[:2, 3], target[2, 3] = inner.goal_pose[:2, 2] - [backoff, 0.0], scene.PLANE_Z
+    q, _ = inner.robot.inverse_kinematics(target, inner.goal_configuration)
+    inner.set_robot_state(q)
+
+
+def test_spaces_gymnasiums_checker_and_the_recorded_spec(checkpoint):
+    env = IFlowGoal(gym.make(ENV_ID), checkpoint=checkpoint, inner_steps=5, max_offset=0.1, max_angle=0.2)
+    assert env.action_space == gym.spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+    assert env.observation_space == env.env.observation_space
+    rebuilt = gym.make(env.spec)
+    assert isinstance(rebuilt, IFlowGoal) and rebuilt.scale.tolist() == [0.1, 0.1, 0.2]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        # the checker always notes that a wrapper is not the raw env; that is the point here
+        warnings.filterwarnings("ignore", message=".*different from the unwrapped version")
+        gymnasium_check_env(env, skip_render_check=True)
+
+
+def test_the_neutral_action_reproduces_the_plain_field_policy_exactly(checkpoint):
+    wrapped = IFlowGoal(gym.make(ENV_ID), checkpoint=checkpoint, inner_steps=10)
+    plain = gym.make(ENV_ID)
+    policy = ArmFieldPolicy(load_checkpoint(checkpoint)[0], plain)
+    for env in (wrapped, plain):  # the latent field's straight path from here stays clear of the wall
+        env.reset(seed=2)
+        start_before_the_hole(env)
+    for _ in range(10):
+        obs_w, reward_w, *_ = wrapped.step(np.zeros(3, dtype=np.float32))
+        total = 0.0
+        for _ in range(10):
+            obs_p, reward_p, *_ = plain.step(policy(None))
+            total += reward_p
+        np.testing.assert_array_equal(obs_w["observation"], obs_p["observation"])
+        assert reward_w == total
+
+
+def test_an_offset_action_moves_the_goal_pose_in_the_goal_frame(checkpoint):
+    env = IFlowGoal(gym.make(ENV_ID), checkpoint=checkpoint, inner_steps=50, max_offset=0.2, max_angle=0.3)
+    env.reset(seed=0)
+    start_before_the_hole(env)
+    action = np.array([-1.0, 0.5, 0.5], dtype=np.float32)  # back from the wall, sideways, turned
+    for _ in range(10):
+        obs, _, terminated, _, info = env.step(action)
+        assert not terminated
+    goal = env.unwrapped.goal_pose
+    expected = goal @ se2.exp(torch.tensor([-0.2, 0.1, 0.15], dtype=torch.float64)).numpy()
+    np.testing.assert_allclose(info["offset_goal"], expected, atol=1e-12)
+    np.testing.assert_allclose(env.unwrapped.tip_pose(), expected, atol=2e-3)  # the tip settled there
+    assert not info["success"] and not info["collision"]
+
+
+def test_an_arm_env_needs_a_task_space_checkpoint(tmp_path):
+    with pytest.raises(ValueError, match="needs a checkpoint"):
+        IFlowGoal(gym.make(ENV_ID))
+    robot = gym.make(ENV_ID).unwrapped.robot
+    joints = latent_checkpoint(tmp_path / "q.pt", EuclideanChart(half_extents=(robot.q_upper - robot.q_lower)), "joint")
+    with pytest.raises(ValueError, match="not the joints"):
+        IFlowGoal(gym.make(ENV_ID), checkpoint=joints)
+    with pytest.raises(ValueError, match="0 < max_angle < pi"):
+        IFlowGoal(gym.make(ENV_ID), checkpoint=joints, max_angle=4.0)

@@ -127,6 +127,19 @@ def cmd_bench_cep(args: argparse.Namespace) -> None:
         report("bench cep ablation", table, meta, args.json and args.json.replace(".json", "_ablation.json"))
 
 
+def cmd_bench_iflow(args: argparse.Namespace) -> None:
+    from training.arguments import parse_list, positive_int_list
+    from training.bench_iflow import CHARTS, MODELS, bench_iflow
+    from training.report import report, run_metadata
+
+    charts = parse_list(args.charts, CHARTS, "charts")
+    models = parse_list(args.models, MODELS, "models")
+    batches = positive_int_list(args.batch, "--batch")
+    meta = run_metadata(None, threads=args.threads, calls=args.calls, rounds=args.rounds, dtype="float32")
+    rows = bench_iflow(charts, models, batches, threads=args.threads, calls=args.calls, rounds=args.rounds)
+    report("bench iflow", rows, meta, args.json)
+
+
 def cmd_eval_cage(args: argparse.Namespace) -> None:
     from pathlib import Path
 
@@ -310,6 +323,16 @@ def build_parser() -> argparse.ArgumentParser:
     env.add_argument("--rounds", type=positive_int, default=None, help="turns of each side with --peer (default 5)")
     env.add_argument("--json", default=None, metavar="PATH", help="write the result document here")
     env.set_defaults(run=cmd_bench_env)
+
+    iflow_bench = targets.add_parser("iflow", help="query speed of the stable vector fields per chart, model, batch")
+    iflow_bench.add_argument("--charts", default="s2,se2,se3", help="s2, se2, se3 or all")
+    iflow_bench.add_argument("--models", default="all", help="bounded, coupling, mlp or all")
+    iflow_bench.add_argument("--batch", default="1,64", help="points per query (default 1,64)")
+    iflow_bench.add_argument("--threads", type=positive_int, default=1, help="torch CPU threads (default 1)")
+    iflow_bench.add_argument("--calls", type=positive_int, default=50, help="queries per timed turn (default 50)")
+    iflow_bench.add_argument("--rounds", type=positive_int, default=5, help="timed turns per setting (default 5)")
+    iflow_bench.add_argument("--json", default=None, metavar="PATH", help="write the result document here")
+    iflow_bench.set_defaults(run=cmd_bench_iflow)
 
     from training.runner import add_job_arguments, add_runner_arguments
 

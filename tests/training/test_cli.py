@@ -115,6 +115,9 @@ def test_bench_cep_ablation_counts_successes_per_setting(tmp_path):
         (["eval", "peg", "--data-fractions", "half"], "--data-fractions must be comma-separated numbers in (0, 1]"),
         (["eval", "peg", "--models", "se2-bounded,vae"], "unknown models ['vae']"),
         (["eval", "peg", "--demos", "0"], "eval peg: argument --demos: must be an integer >= 1"),
+        (["bench", "iflow", "--batch", "1,0"], "--batch must be integers >= 1, got '1,0'"),
+        (["bench", "iflow", "--charts", "so5"], "unknown charts ['so5']"),
+        (["bench", "iflow", "--threads", "0"], "bench iflow: argument --threads: must be an integer >= 1"),
         (["record", "mg/CageReach-v0", "--seed", "-3"], "record: argument --seed: must be an integer >= 0"),
         (["demo", "--seed", "x"], "demo: argument --seed: must be an integer >= 0, got 'x'"),
         (["record", "mg/CageReach-v0", "--steps", "1.5"], "record: argument --steps: must be an integer >= 1"),
@@ -257,3 +260,15 @@ def test_eval_peg_rows_figure_and_checkpoints_that_mg_record_replays(tmp_path, m
         ]
     )
     assert iio.imread(gif, index=None).shape[0] == 3  # frames of steps 0, 10 and 20
+
+
+def test_bench_iflow_rows_per_chart_model_and_batch(tmp_path):
+    path = tmp_path / "iflow.json"
+    main(["bench", "iflow", "--charts", "se2,se3", "--models", "mlp,bounded", "--batch", "1,4", "--calls", "2",
+          "--rounds", "1", "--json", str(path)])  # fmt: skip
+    rows = read(path)
+    assert [(r["chart"], r["model"], r["batch"]) for r in rows] == [
+        (c, m, b) for c in ("se2", "se3") for m in ("mlp", "bounded") for b in (1, 4)
+    ]
+    for row in rows:
+        assert row["queries_per_s"] == pytest.approx(row["batch"] / (row["median_us"] * 1e-6))

@@ -1,0 +1,92 @@
+"""`mg bench iflow`: the query speed of the stable vector fields, per chart, model and batch.
+
+A query is one `field.velocity(x, goal)` call without autograd on a batch of points drawn
+uniformly in the chart's first cover (seeded), the field in float32 as the evals fit them.
+Models: `bounded` (the stable field through the bounded flow, 20 Euler steps of a
+time-dependent ψ, as `mg eval peg` and `mg eval lasa-s2` fit it), `coupling` (the stable field
+through an affine coupling INN) and `mlp` (the unconstrained field). Every (chart, model,
+batch) is timed in `rounds` turns of `calls` calls, the turns of the different settings
+interleaved so that a slow spell of the host hits them all (`median_us` is the median over the
+turns of the mean time per call). Weights are as built (seed 0): the cost does not depend on them.
+Rows: `{"chart", "model", "batch", "median_us", "queries_per_s"}` (queries: points per second).
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import torch
+from tqdm import tqdm
+
+from mg_envs.lie import s2, se2, se3
+from mg_policies.iflow import (
+    BoundedFlow,
+    CouplingFlow,
+    MLPVectorField,
+    S2Chart,
+    SE2Chart,
+    SE3Chart,
+    StableVectorField,
+)
+
+CHARTS = ("s2", "se2", "se3")
+MODELS = ("bounded", "coupling", "mlp")
+
+
+def build(chart_name: str, model: str) -> StableVectorField | MLPVectorField:
+    chart = {"s2": S2Chart, "se2": lambda: SE2Chart(half_extents=(1.5, 1.5)), "se3": lambda: SE3Chart(radius=1.0)}[
+        chart_name
+    ]()
+    if model == "mlp":
+        return MLPVectorField(chart)
+    flow = BoundedFlow(chart, steps=20, time_dependent=True) if model == "bounded" else CouplingFlow(chart.dim)
+    return StableVectorField(chart, flow)
+
+
+def query_points(chart_name: str, batch: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """(points, goal) in float32: a seeded batch near the identity's first cover and a goal."""
+    generator = torch.Generator().manual_seed(0)
+    sample = {
+        "s2": lambda n: s2.random((n,), generator),
+        "se2": lambda n: se2.random((n,), generator, scale=0.8),
+        "se3": lambda n: se3.random((n,), generator, scale=0.5),
+    }[chart_name]
+    points, goal = sample(batch), sample(1)[0]
+    return points.float(), goal.float().expand_as(points)
+
+
+def bench_iflow(charts, models, batches, threads: int = 1, calls: int = 50, rounds: int = 5) -> list[dict]:
+    """The rows of the module docstring."""
+    previous = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    settings = [(c, m, b) for c in charts for m in models for b in batches]
+    fields = {(c, m): build(c, m).eval() for c in charts for m in models}
+    inputs = {(c, b): query_points(c, b) for c in charts for b in batches}
+    samples: dict[tuple, list[float]] = {setting: [] for setting in settings}
+    try:
+        with torch.no_grad():
+            for c, m, b in settings:  # warm-up: the first calls allocate and cache
+                fields[c, m].velocity(*inputs[c, b])
+            for _ in tqdm(range(rounds), desc="bench iflow", unit="round"):
+                for chart, model, batch in settings:
+                    field, (x, goal) = fields[chart, model], inputs[chart, batch]
+                    start = time.perf_counter()
+                    for _ in range(calls):
+                        field.velocity(x, goal)
+                    samples[chart, model, batch].append((time.perf_counter() - start) / calls)
+    finally:
+        torch.set_num_threads(previous)
+    rows = []
+    for (chart, model, batch), times in samples.items():
+        seconds = statistics.median(times)
+        rows.append(
+            {
+                "chart": chart,
+                "model": model,
+                "batch": batch,
+                "median_us": 1e6 * seconds,
+                "queries_per_s": batch / seconds,
+            }
+        )
+    return rows

@@ -85,7 +85,7 @@ class IFlowGoal(MacroStepWrapper):
         if self.on_arm:
             self.policy = arm_field_policy(env, 0, checkpoint)
             if self.policy.space != "task":
-                raise ValueError("IFlowGoal moves a goal pose: it needs a field on the end effector's pose, not the joints")
+                raise ValueError("IFlowGoal moves a goal pose: it needs a field on the end effector's pose, not joints")
             self.group, translation_dim = POSE_GROUPS[tuple(env.unwrapped.goal_pose.shape)]
             dim = self.policy.field.chart.dim
             self.scale = np.r_[[max_offset] * translation_dim, [max_angle] * (dim - translation_dim)]

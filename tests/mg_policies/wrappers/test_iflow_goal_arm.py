@@ -97,7 +97,7 @@ def test_an_arm_env_needs_a_task_space_checkpoint(tmp_path):
         IFlowGoal(gym.make(ENV_ID))
     robot = gym.make(ENV_ID).unwrapped.robot
     joints = latent_checkpoint(tmp_path / "q.pt", EuclideanChart(half_extents=(robot.q_upper - robot.q_lower)), "joint")
-    with pytest.raises(ValueError, match="not the joints"):
+    with pytest.raises(ValueError, match="not joints"):
         IFlowGoal(gym.make(ENV_ID), checkpoint=joints)
     with pytest.raises(ValueError, match="0 < max_angle < pi"):
         IFlowGoal(gym.make(ENV_ID), checkpoint=joints, max_angle=4.0)

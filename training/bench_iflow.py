@@ -4,7 +4,9 @@ A query is one `field.velocity(x, goal)` call without autograd on a batch of poi
 uniformly in the chart's first cover (seeded), the field in float32 as the evals fit them.
 Models: `bounded` (the stable field through the bounded flow, 20 Euler steps of a
 time-dependent ψ, as `mg eval peg` and `mg eval lasa-s2` fit it), `coupling` (the stable field
-through an affine coupling INN) and `mlp` (the unconstrained field). Every (chart, model,
+through an affine coupling INN), `mlp` (the unconstrained field) and, on SE(3),
+`bounded-numpy`: the same bounded field through `FastSE3Field`, one pose per call, float64 (a
+batch is a loop over its poses; on other charts the model is skipped). Every (chart, model,
 batch) is timed in `rounds` turns of `calls` calls, the turns of the different settings
 interleaved so that a slow spell of the host hits them all (`median_us` is the median over the
 turns of the mean time per call). Weights are as built (seed 0): the cost does not depend on them.
@@ -29,17 +31,34 @@ from mg_policies.iflow import (
     SE3Chart,
     StableVectorField,
 )
+from mg_policies.iflow.fast_field import FastSE3Field
 
 CHARTS = ("s2", "se2", "se3")
-MODELS = ("bounded", "coupling", "mlp")
+MODELS = ("bounded", "bounded-numpy", "coupling", "mlp")
 
 
-def build(chart_name: str, model: str) -> StableVectorField | MLPVectorField:
+class _LoopedFastField:
+    """`FastSE3Field` of the bounded SE(3) field, with `velocity` over a batch as a loop."""
+
+    def __init__(self, field: StableVectorField):
+        self.fast = FastSE3Field(field.double())
+
+    def eval(self):
+        return self
+
+    def velocity(self, x: torch.Tensor, goal: torch.Tensor) -> list:
+        points, goals = x.double().numpy(), goal.double().numpy()
+        return [self.fast.velocity(p, g) for p, g in zip(points, goals)]
+
+
+def build(chart_name: str, model: str):
     chart = {"s2": S2Chart, "se2": lambda: SE2Chart(half_extents=(1.5, 1.5)), "se3": lambda: SE3Chart(radius=1.0)}[
         chart_name
     ]()
     if model == "mlp":
         return MLPVectorField(chart)
+    if model == "bounded-numpy":
+        return _LoopedFastField(build(chart_name, "bounded"))
     flow = BoundedFlow(chart, steps=20, time_dependent=True) if model == "bounded" else CouplingFlow(chart.dim)
     return StableVectorField(chart, flow)
 
@@ -60,8 +79,8 @@ def bench_iflow(charts, models, batches, threads: int = 1, calls: int = 50, roun
     """The rows of the module docstring."""
     previous = torch.get_num_threads()
     torch.set_num_threads(threads)
-    settings = [(c, m, b) for c in charts for m in models for b in batches]
-    fields = {(c, m): build(c, m).eval() for c in charts for m in models}
+    settings = [(c, m, b) for c in charts for m in models for b in batches if m != "bounded-numpy" or c == "se3"]
+    fields = {(c, m): build(c, m).eval() for c, m, _ in settings}
     inputs = {(c, b): query_points(c, b) for c in charts for b in batches}
     samples: dict[tuple, list[float]] = {setting: [] for setting in settings}
     try:

@@ -14,25 +14,15 @@ estimation in robotics", arXiv:1812.01537).
 """
 
 from collections.abc import Callable
-from math import comb, factorial
 
 import torch
 
-_TERMS = 8  # series terms kept; one more is stored to place the switch point.
-
-
-def _maclaurin(term: Callable[[int], float]) -> tuple[float, ...]:
-    return tuple(term(j) for j in range(_TERMS + 1))
-
-
-_SINC = _maclaurin(lambda j: (-1) ** j / factorial(2 * j + 1))
-_SINC_RESIDUAL = _maclaurin(lambda j: (-1) ** j / factorial(2 * j + 3))
-_Q3 = _maclaurin(lambda j: (-1) ** j / factorial(2 * j + 4))
-_Q4 = _maclaurin(lambda j: (-1) ** j * (j + 1) / factorial(2 * j + 5))
-# |B_2|, |B_4|, ... |B_18|: (θ/2)cot(θ/2) = 1 − Σ_{n≥1} |B_2n| θ^2n / (2n)!.
-_BERNOULLI = (1 / 6, 1 / 30, 1 / 42, 1 / 30, 5 / 66, 691 / 2730, 7 / 6, 3617 / 510, 43867 / 798)
-_COT_RESIDUAL = _maclaurin(lambda j: _BERNOULLI[j] / factorial(2 * j + 2))
-_ASIN_RATIO = _maclaurin(lambda j: comb(2 * j, j) / (4**j * (2 * j + 1)))
+from mg_envs.lie._series import ASIN_RATIO as _ASIN_RATIO
+from mg_envs.lie._series import COT_RESIDUAL as _COT_RESIDUAL
+from mg_envs.lie._series import Q3 as _Q3
+from mg_envs.lie._series import Q4 as _Q4
+from mg_envs.lie._series import SINC as _SINC
+from mg_envs.lie._series import SINC_RESIDUAL as _SINC_RESIDUAL
 
 
 def _series_or_closed(

@@ -9,15 +9,24 @@ keeps them equal to it (to ~1e-12; ``quaternion_angle``: to the conditioning of 
 * ``s2_distance(a, b)``: ``mg_envs.lie.s2.distance``;
 * ``quaternion_angle(quat_a, quat_b)``: ``mg_envs.lie.so3.distance`` of the rotation matrices
   ``so3.from_quaternion``; quaternions are (w, x, y, z), as MuJoCo's.
+* for one SE(3) pose (a field query's chart, `mg_policies.iflow.fast_field`), not batched:
+  ``so3_log(R)``, ``se3_log(T)``, ``se3_right_jacobian(xi)``: ``so3.log``, ``se3.log`` and
+  ``se3.right_jacobian``, with the same series near θ = 0 (``mg_envs.lie._series``) and the
+  same branch near θ = π.
 
-This module imports numpy only (not torch). Batched over leading dims (...), no shape checks.
+This module imports numpy only (not torch). The S² and quaternion functions are batched over
+leading dims (...); none checks shapes.
 """
 
 import math
+import sys
 
 import numpy as np
 
-__all__ = ["quaternion_angle", "s2_distance", "s2_step"]
+from mg_envs.lie import _series
+
+__all__ = ["quaternion_angle", "s2_distance", "s2_step", "se3_log", "se3_right_jacobian", "so3_log"]
+EPS = sys.float_info.epsilon
 
 
 def s2_step(x: np.ndarray, velocity: np.ndarray, dt: float) -> np.ndarray:
@@ -62,3 +71,89 @@ def quaternion_angle(quat_a: np.ndarray, quat_b: np.ndarray) -> np.ndarray:
     """
     dot = np.abs(np.sum(quat_a * quat_b, axis=-1))
     return 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))
+
+
+# --- one SE(3) pose --------------------------------------------------------------------------
+def _series_or_closed(t2: float, coefficients: tuple[float, ...], closed) -> float:
+    """``mg_envs.lie._taylor._series_or_closed`` for one float64 value."""
+    *series, omitted = coefficients
+    if t2 < (EPS * abs(series[0] / omitted)) ** (1 / len(series)):
+        value = series[-1]
+        for c in reversed(series[:-1]):
+            value = value * t2 + c
+        return value
+    return closed(t2)
+
+
+def _sinc(t2: float) -> float:
+    return _series_or_closed(t2, _series.SINC, lambda s: math.sin(math.sqrt(s)) / math.sqrt(s))
+
+
+def _versinc(t2: float) -> float:
+    return 0.5 * _sinc(t2 / 4) ** 2
+
+
+def _sinc_residual(t2: float) -> float:
+    return _series_or_closed(t2, _series.SINC_RESIDUAL, lambda s: (1 - _sinc(s)) / s)
+
+
+def _cot_residual(t2: float) -> float:
+    return _series_or_closed(t2, _series.COT_RESIDUAL, lambda s: (1 - _sinc(s) / (2 * _versinc(s))) / s)
+
+
+def _q3(t2: float) -> float:
+    return _series_or_closed(t2, _series.Q3, lambda s: (1 - 2 * _versinc(s)) / (2 * s))
+
+
+def _q4(t2: float) -> float:
+    return _series_or_closed(t2, _series.Q4, lambda s: (3 * _sinc_residual(s) - _versinc(s)) / (2 * s))
+
+
+def _hat(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def _quadratic(phi: np.ndarray, c1: float, c2: float) -> np.ndarray:
+    K = _hat(phi)
+    return np.eye(3) + c1 * K + c2 * (K @ K)
+
+
+def so3_log(R: np.ndarray) -> np.ndarray:
+    """``so3.log``: φ = θ·a, θ ∈ [0, π], by (θ/sin θ)·sin θ·a where cos θ > 0, else from the
+    symmetric part's largest column."""
+    cos = (R[0, 0] + R[1, 1] + R[2, 2] - 1) / 2
+    sin_axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / 2
+    if cos > 0:
+        sin2 = float(sin_axis @ sin_axis)
+        ratio = _series_or_closed(sin2, _series.ASIN_RATIO, lambda s: math.atan2(math.sqrt(s), cos) / math.sqrt(s))
+        return sin_axis * ratio
+    outer = (R + R.T) / 2 - cos * np.eye(3)
+    axis = outer[:, int(np.argmax(np.diag(outer)))]
+    axis = axis / np.linalg.norm(axis)
+    sin_far = float(sin_axis @ axis)
+    if sin_far < 0:
+        axis = -axis
+    return math.atan2(abs(sin_far), cos) * axis
+
+
+def se3_log(T: np.ndarray) -> np.ndarray:
+    """``se3.log``: ξ = (J_l(φ)⁻¹t, φ)."""
+    phi = so3_log(T[:3, :3])
+    j_inv = _quadratic(phi, -0.5, _cot_residual(float(phi @ phi)))
+    return np.concatenate([j_inv @ T[:3, 3], phi])
+
+
+def se3_right_jacobian(xi: np.ndarray) -> np.ndarray:
+    """``se3.right_jacobian``: J_l(−ξ) = [[J_l(φ'), Q(ρ', φ')], [0, J_l(φ')]], ξ' = −ξ."""
+    rho, phi = -xi[:3], -xi[3:]
+    t2 = float(phi @ phi)
+    c = _sinc_residual(t2)
+    rotation = _quadratic(phi, _versinc(t2), c)
+    P, X = _hat(phi), _hat(rho)
+    PX, XP = P @ X, X @ P
+    PXP = PX @ P
+    q = X / 2 + c * (PX + XP + PXP) + _q3(t2) * (P @ PX + XP @ P - 3 * PXP) + _q4(t2) * (PXP @ P + P @ PXP)
+    jacobian = np.zeros((6, 6))
+    jacobian[:3, :3] = jacobian[3:, 3:] = rotation
+    jacobian[:3, 3:] = q
+    return jacobian

@@ -1,0 +1,116 @@
+"""`FastSE3Field`: one SE(3) velocity query of a fitted stable field in float64 numpy.
+
+A control loop asks the field for one pose at a time, where torch spends its time dispatching
+small operations (`mg bench iflow`: 7 ms per SE(3) query of a 20-step bounded field, 2 ms of it
+in the chart). `FastSE3Field(field)` takes a snapshot of a `StableVectorField` on an
+`SE3Chart` through a `BoundedFlow` (its effective, Lipschitz-normalised weights and ψ(0) at
+every step, from `BoundedFlow._prepare`; the latent gain's network) and evaluates the same
+formulas for one pose: the chart's Log (`mg_envs.lie.numpy_fast.se3_log`), the flow's Euler
+steps with their Jacobian (Eqs. 3.24-3.26), x̂̇ = −k(z)·J⁻¹z (Eqs. 3.19, 3.22) and the chart's
+pullback to a world-aligned (ṫ, ω) through the right Jacobian. The velocities equal
+`field.double().velocity` to ~1e-12 (`tests/mg_policies/iflow/test_iflow_fast_field.py`, at
+1000 random poses). A snapshot does not follow later changes of the field's weights: take a
+new one after training.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+
+from mg_envs.lie.numpy_fast import se3_log, se3_right_jacobian
+from mg_policies.iflow.charts import SE3Chart
+from mg_policies.iflow.field import StableVectorField
+from mg_policies.iflow.flows import BoundedFlow
+
+
+def _numpy(params) -> list[tuple[np.ndarray, np.ndarray]]:
+    return [(W.detach().double().numpy().copy(), b.detach().double().numpy().copy()) for W, b in params]
+
+
+def _mlp(params: list[tuple[np.ndarray, np.ndarray]], x: np.ndarray, jacobian: bool):
+    """`TanhMLP.apply_params` for one input: (y, ∂y/∂x or None)."""
+    J = None
+    last = len(params) - 1
+    for i, (W, b) in enumerate(params):
+        x = W @ x + b
+        if jacobian:
+            J = W if J is None else W @ J
+        if i < last:
+            x = np.tanh(x)
+            if jacobian:
+                J = (1 - x * x)[:, None] * J
+    return x, J
+
+
+def _ball_alpha(x: np.ndarray) -> tuple[float, np.ndarray]:
+    """`charts.quadratic_ball_alpha` at radius π for one vector."""
+    alpha = 1 - float(x @ x) / math.pi**2
+    return max(alpha, 0.0), (-2 * x / math.pi**2 if alpha > 0 else np.zeros_like(x))
+
+
+def _box_alpha(x: np.ndarray) -> tuple[float, np.ndarray]:
+    """`charts.quadratic_box_alpha` with half extents π for one 3-vector."""
+    f0, f1, f2 = np.maximum(1 - (x / math.pi) ** 2, 0.0)
+    slopes = np.where(np.array([f0, f1, f2]) > 0, -2 * x / math.pi**2, 0.0)
+    return f0 * f1 * f2, slopes * np.array([f1 * f2, f0 * f2, f0 * f1])
+
+
+class FastSE3Field:
+    """`velocity(x, goal)` of a stable SE(3) field for one pose, in numpy (module docstring)."""
+
+    def __init__(self, field: StableVectorField):
+        if not (isinstance(field, StableVectorField) and isinstance(field.chart, SE3Chart)):
+            raise TypeError(f"FastSE3Field needs a StableVectorField on an SE3Chart, got {type(field).__name__}")
+        flow = field.flow
+        if not isinstance(flow, BoundedFlow):
+            raise TypeError(f"FastSE3Field evaluates a BoundedFlow, got {type(flow).__name__}")
+        with torch.no_grad():
+            params, psi0 = flow._prepare(torch.zeros(6, dtype=next(field.parameters()).dtype))
+            self.params = _numpy(params)
+            self.psi0 = [p.double().numpy().copy() for p in psi0]
+            self.gain = float(field.log_gain.exp())
+            self.speed = None if field.speed is None else _numpy(field.speed.effective())
+        self.scale, self.steps, self.time_dependent = float(flow.scale), flow.steps, flow.time_dependent
+        self.chart_scale = field.chart._scale.double().numpy().copy()  # S on ρ (charts._RigidChart)
+        self.ball = "radius" in field.chart.config
+
+    def _alpha(self, x_hat: np.ndarray) -> tuple[float, np.ndarray]:
+        """α = α_pos·α_ori and its gradient (`_RigidChart.alpha_and_grad`)."""
+        a_pos, g_pos = (_ball_alpha if self.ball else _box_alpha)(x_hat[:3])
+        a_ori, g_ori = _ball_alpha(x_hat[3:])
+        return a_pos * a_ori, np.concatenate([a_ori * g_pos, a_pos * g_ori])
+
+    def _flow(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """z = f(x̂) and J_f (`BoundedFlow.forward`)."""
+        J = np.eye(6)
+        for step in range(self.steps):
+            inputs = np.append(x, step / self.steps) if self.time_dependent else x
+            out, J_out = _mlp(self.params, inputs, jacobian=True)
+            psi = self.scale * out - self.psi0[step]
+            alpha, grad = self._alpha(x)
+            J_h = alpha * self.scale * J_out[:, :6] + np.outer(psi, grad)
+            J = J + J_h @ J / self.steps
+            x = x + alpha * psi / self.steps
+        return x, J
+
+    def velocity(self, x: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """(ṫ, ω) in world axes at the 4x4 pose x for the 4x4 goal (`StableVectorField.velocity`)."""
+        x, goal = np.asarray(x, dtype=float), np.asarray(goal, dtype=float)
+        goal_inverse = np.eye(4)
+        goal_inverse[:3, :3] = goal[:3, :3].T
+        goal_inverse[:3, 3] = -goal[:3, :3].T @ goal[:3, 3]
+        xi = se3_log(goal_inverse @ x)
+        if np.linalg.norm(xi[3:]) >= math.pi * (1 - 4 * np.finfo(float).eps):
+            return np.zeros(6)  # the excluded set: the field is zero there
+        x_hat = np.concatenate([xi[:3] * self.chart_scale, xi[3:]])
+        z, J = self._flow(x_hat)
+        k = self.gain
+        if self.speed is not None:
+            k *= math.exp(math.tanh(float(_mlp(self.speed, z, jacobian=False)[0][0])))
+        x_hat_dot = -k * np.linalg.solve(J, z)
+        body = se3_right_jacobian(xi) @ np.concatenate([x_hat_dot[:3] / self.chart_scale, x_hat_dot[3:]])
+        R = x[:3, :3]  # the chart rotates by that of goal·Exp(ξ), which is x to rounding
+        return np.concatenate([R @ body[:3], R @ body[3:]])

@@ -25,6 +25,8 @@ from mg_policies.iflow.charts import SE3Chart
 from mg_policies.iflow.field import StableVectorField
 from mg_policies.iflow.flows import BoundedFlow
 
+PI2 = math.pi**2
+
 
 def _numpy(params) -> list[tuple[np.ndarray, np.ndarray]]:
     return [(W.detach().double().numpy().copy(), b.detach().double().numpy().copy()) for W, b in params]
@@ -73,25 +75,50 @@ class FastSE3Field:
             self.psi0 = [p.double().numpy().copy() for p in psi0]
             self.gain = float(field.log_gain.exp())
             self.speed = None if field.speed is None else _numpy(field.speed.effective())
-        self.scale, self.steps, self.time_dependent = float(flow.scale), flow.steps, flow.time_dependent
+        self.steps = flow.steps
         self.chart_scale = field.chart._scale.double().numpy().copy()  # S on ρ (charts._RigidChart)
         self.ball = "radius" in field.chart.config
+        # ψ̃ = c·N(x, t) − ψ(0, t) with the constants folded: the first layer's time column into
+        # one bias per step, c into the output layer, ψ(0) into one output offset per step
+        scale = float(flow.scale)
+        (W_first, b_first), *self.hidden, (W_last, b_last) = self.params
+        times = [step / self.steps for step in range(self.steps)]
+        self.first_weight = W_first[:, :6].copy()
+        self.first_bias = [b_first + (W_first[:, 6] * t if flow.time_dependent else 0.0) for t in times]
+        self.last_weight = scale * W_last
+        self.last_bias = [scale * b_last - psi0 for psi0 in self.psi0]
 
     def _alpha(self, x_hat: np.ndarray) -> tuple[float, np.ndarray]:
-        """α = α_pos·α_ori and its gradient (`_RigidChart.alpha_and_grad`)."""
-        a_pos, g_pos = (_ball_alpha if self.ball else _box_alpha)(x_hat[:3])
-        a_ori, g_ori = _ball_alpha(x_hat[3:])
-        return a_pos * a_ori, np.concatenate([a_ori * g_pos, a_pos * g_ori])
+        """α = α_pos·α_ori and its gradient (`_RigidChart.alpha_and_grad`), in float arithmetic
+        for the ball (the common case: a third of the numpy version's time)."""
+        if not self.ball:
+            a_pos, g_pos = _box_alpha(x_hat[:3])
+            a_ori, g_ori = _ball_alpha(x_hat[3:])
+            return a_pos * a_ori, np.concatenate([a_ori * g_pos, a_pos * g_ori])
+        r0, r1, r2, w0, w1, w2 = x_hat.tolist()
+        a_pos = 1 - (r0 * r0 + r1 * r1 + r2 * r2) / PI2
+        a_ori = 1 - (w0 * w0 + w1 * w1 + w2 * w2) / PI2
+        g_pos = -2 * max(a_ori, 0.0) / PI2 if a_pos > 0 else 0.0  # ∂α/∂ρ = α_ori·(−2ρ/π²)
+        g_ori = -2 * max(a_pos, 0.0) / PI2 if a_ori > 0 else 0.0
+        grad = np.array([g_pos * r0, g_pos * r1, g_pos * r2, g_ori * w0, g_ori * w1, g_ori * w2])
+        return max(a_pos, 0.0) * max(a_ori, 0.0), grad
 
     def _flow(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """z = f(x̂) and J_f (`BoundedFlow.forward`)."""
+        """z = f(x̂) and J_f (`BoundedFlow.forward`): per Euler step ψ̃ and J_ψ by one pass
+        forward and one backward through the tanh layers."""
         J = np.eye(6)
         for step in range(self.steps):
-            inputs = np.append(x, step / self.steps) if self.time_dependent else x
-            out, J_out = _mlp(self.params, inputs, jacobian=True)
-            psi = self.scale * out - self.psi0[step]
+            h = np.tanh(self.first_weight @ x + self.first_bias[step])
+            slopes = [1 - h * h]
+            for W, b in self.hidden:
+                h = np.tanh(W @ h + b)
+                slopes.append(1 - h * h)
+            psi = self.last_weight @ h + self.last_bias[step]
+            rows = self.last_weight * slopes[-1]  # ∂ψ/∂(last hidden pre-activation), backwards
+            for (W, _), slope in zip(reversed(self.hidden), reversed(slopes[:-1])):
+                rows = (rows @ W) * slope
             alpha, grad = self._alpha(x)
-            J_h = alpha * self.scale * J_out[:, :6] + np.outer(psi, grad)
+            J_h = alpha * (rows @ self.first_weight) + np.outer(psi, grad)
             J = J + J_h @ J / self.steps
             x = x + alpha * psi / self.steps
         return x, J

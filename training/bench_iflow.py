@@ -22,16 +22,9 @@ import torch
 from tqdm import tqdm
 
 from mg_envs.lie import s2, se2, se3
-from mg_policies.iflow import (
-    BoundedFlow,
-    CouplingFlow,
-    MLPVectorField,
-    S2Chart,
-    SE2Chart,
-    SE3Chart,
-    StableVectorField,
-)
+from mg_policies.iflow import S2Chart, SE2Chart, SE3Chart, StableVectorField
 from mg_policies.iflow.fast_field import FastSE3Field
+from mg_policies.iflow.models import build_field
 
 CHARTS = ("s2", "se2", "se3")
 MODELS = ("bounded", "bounded-numpy", "coupling", "mlp")
@@ -52,15 +45,13 @@ class _LoopedFastField:
 
 
 def build(chart_name: str, model: str):
+    """The model's field (`mg_policies.iflow.models`) on the chart, or its `FastSE3Field` loop."""
+    if model == "bounded-numpy":
+        return _LoopedFastField(build(chart_name, "bounded"))
     chart = {"s2": S2Chart, "se2": lambda: SE2Chart(half_extents=(1.5, 1.5)), "se3": lambda: SE3Chart(radius=1.0)}[
         chart_name
     ]()
-    if model == "mlp":
-        return MLPVectorField(chart)
-    if model == "bounded-numpy":
-        return _LoopedFastField(build(chart_name, "bounded"))
-    flow = BoundedFlow(chart, steps=20, time_dependent=True) if model == "bounded" else CouplingFlow(chart.dim)
-    return StableVectorField(chart, flow)
+    return build_field(chart, model)
 
 
 def query_points(chart_name: str, batch: int) -> tuple[torch.Tensor, torch.Tensor]:

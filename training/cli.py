@@ -169,9 +169,9 @@ def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
 
     from mg_envs.s2_field.lasa import LASA_SHAPES, LIEFLOWS_RADIUS, NORTH_POLE, lasa_on_sphere
     from mg_policies.iflow import load_checkpoint
+    from mg_policies.iflow.models import MODELS
     from training.arguments import parse_list
     from training.eval_lasa import (
-        MODELS,
         lasa_s2_jobs,
         plot_antipode_fields,
         plot_metric_bars,

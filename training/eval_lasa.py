@@ -45,43 +45,19 @@ import torch
 
 from mg_envs.lie import s2
 from mg_envs.s2_field.lasa import LIEFLOWS_RADIUS, lasa_on_sphere, load_lasa
-from mg_policies.iflow import (
-    BoundedFlow,
-    CouplingFlow,
-    KernelCouplingFlow,
-    MLPVectorField,
-    S2Chart,
-    StableVectorField,
-    fit,
-    metrics,
-    save_checkpoint,
-)
+from mg_policies.iflow import MLPVectorField, S2Chart, StableVectorField, fit, metrics, save_checkpoint
 from mg_policies.iflow.euclidean import EuclideanIFlow, fit_euclidean
+from mg_policies.iflow.models import build_field as build_named_field
 
-MODELS = ("bounded", "coupling", "kernel", "mlp")
 STARTS = 500
 ROLLOUT_DT = 0.05  # s, Euler step on S² of the instability roll-outs
 HORIZON_S = 20.0  # 8x the demonstrations' 2.5 s
 TOLERANCE = 0.05  # rad
-# Euler steps of the bounded flow (5 in the authors' code). At 2 rad, 3000 iterations, 20 steps
-# of the time-dependent field reproduced BendedLine with MSE 0.17 and GShape 0.05 (10 steps:
-# 0.53 and 0.50): each step's Lipschitz bound limits how much one step can deform.
-BOUNDED_STEPS = 20
 
 
 def build_field(model: str, seed: int) -> StableVectorField | MLPVectorField:
-    """A fresh S² field of the named model (float32)."""
-    chart = S2Chart()
-    if model == "mlp":
-        return MLPVectorField(chart, seed=seed)
-    flows = {
-        "bounded": lambda: BoundedFlow(chart, steps=BOUNDED_STEPS, time_dependent=True, seed=seed),
-        "coupling": lambda: CouplingFlow(chart.dim, seed=seed),
-        "kernel": lambda: KernelCouplingFlow(chart.dim, seed=seed),
-    }
-    if model not in flows:
-        raise ValueError(f"unknown model {model!r}; choose from {list(MODELS)}")
-    return StableVectorField(chart, flows[model](), seed=seed)
+    """A fresh S² field of the named model (float32, `mg_policies.iflow.models`)."""
+    return build_named_field(S2Chart(), model, seed=seed)
 
 
 @dataclass(frozen=True)

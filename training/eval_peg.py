@@ -28,17 +28,10 @@ import gymnasium as gym
 import numpy as np
 
 from mg_envs.se2_peg.demos import peg_demonstrations
-from mg_policies.iflow import (
-    BoundedFlow,
-    CouplingFlow,
-    EuclideanChart,
-    MLPVectorField,
-    SE2Chart,
-    StableVectorField,
-    fit,
-    save_checkpoint,
-)
+from mg_envs.se2_peg.scene import planar_robot_and_goal
+from mg_policies.iflow import EuclideanChart, MLPVectorField, SE2Chart, StableVectorField, fit, save_checkpoint
 from mg_policies.iflow.arm_policy import ArmFieldPolicy
+from mg_policies.iflow.models import build_field
 
 MODELS = ("se2-bounded", "se2-coupling", "se2-mlp", "config-space")
 FRACTIONS = (0.01, 0.05, 0.1, 0.25, 0.5, 1.0)
@@ -48,28 +41,18 @@ DEMOS = 1000
 # deform where the data are (100 demos, 3000 iterations: 10 Euler steps and a 2.5 m box reached
 # 50 % success in 50 episodes, 20 steps and 1.5 m 100 %)
 SE2_HALF_EXTENTS = (1.5, 1.5)
-BOUNDED_STEPS = 20
 ENV_ID = "mg/SE2Peg-v0"
 
 
 def build_peg_field(model: str, seed: int) -> StableVectorField | MLPVectorField:
     """A fresh field of the named model (float32), module docstring."""
-    if model == "config-space":
-        robot = gym.make(ENV_ID).unwrapped.robot
-        chart = EuclideanChart(half_extents=(robot.q_upper - robot.q_lower).tolist())
-        return StableVectorField(
-            chart, BoundedFlow(chart, steps=BOUNDED_STEPS, time_dependent=True, seed=seed), seed=seed
-        )
-    chart = SE2Chart(half_extents=SE2_HALF_EXTENTS)
-    if model == "se2-mlp":
-        return MLPVectorField(chart, seed=seed)
-    if model == "se2-bounded":
-        flow = BoundedFlow(chart, steps=BOUNDED_STEPS, time_dependent=True, seed=seed)
-    elif model == "se2-coupling":
-        flow = CouplingFlow(chart.dim, seed=seed)
-    else:
+    if model not in MODELS:
         raise ValueError(f"unknown model {model!r}; choose from {list(MODELS)}")
-    return StableVectorField(chart, flow, seed=seed)
+    if model == "config-space":
+        robot = planar_robot_and_goal()[0]
+        chart = EuclideanChart(half_extents=(robot.q_upper - robot.q_lower).tolist())
+        return build_field(chart, "bounded", seed=seed)
+    return build_field(SE2Chart(half_extents=SE2_HALF_EXTENTS), model.removeprefix("se2-"), seed=seed)
 
 
 @dataclass(frozen=True)

@@ -29,19 +29,9 @@ import numpy as np
 import torch
 
 from mg_envs.lie import s2, se2, se3
-from mg_policies.iflow import (
-    BoundedFlow,
-    CouplingFlow,
-    MLPVectorField,
-    S2Chart,
-    SE2Chart,
-    SE3Chart,
-    StableVectorField,
-    fit,
-    load_demos,
-    save_checkpoint,
-)
+from mg_policies.iflow import S2Chart, SE2Chart, SE3Chart, fit, load_demos, save_checkpoint
 from mg_policies.iflow.charts import UNIT_TOLERANCE
+from mg_policies.iflow.models import build_field as build_named_field
 from training.arguments import UsageError
 
 CHARTS = ("s2", "se2", "se3")
@@ -142,7 +132,7 @@ def read_goal(goal: str, demos: list[np.ndarray], fmt: str, chart: str) -> np.nd
 
 
 def build_field(model: str, chart_name: str, demos: list[np.ndarray], goal: np.ndarray, steps: int, seed: int):
-    """A fresh field on the chart at the goal (module docstring)."""
+    """A fresh field (`mg_policies.iflow.models`) on a chart sized to the demonstrations (module docstring)."""
     if chart_name == "s2":
         chart = S2Chart()
     else:
@@ -151,14 +141,7 @@ def build_field(model: str, chart_name: str, demos: list[np.ndarray], goal: np.n
         dims = 2 if chart_name == "se2" else 3
         box = np.maximum(BOX_MARGIN * rho[:, :dims].abs().max(0).values.numpy(), 0.01)
         chart = (SE2Chart if chart_name == "se2" else SE3Chart)(half_extents=box.tolist())
-    if model == "mlp":
-        return MLPVectorField(chart, seed=seed)
-    flow = (
-        BoundedFlow(chart, steps=steps, time_dependent=True, seed=seed)
-        if model == "bounded"
-        else CouplingFlow(chart.dim, seed=seed)
-    )
-    return StableVectorField(chart, flow, seed=seed)
+    return build_named_field(chart, model, steps=steps, seed=seed)
 
 
 def train_iflow(

@@ -44,9 +44,9 @@ from mg_envs.se2_peg.scene import (
     IK_TOLERANCE,
     PEG_HALF_WIDTH,
     PEG_LENGTH,
-    PLANE_Z,
     ClearanceChecker,
     insertion_pose,
+    pose_from_se2,
     se2_from_pose,
 )
 
@@ -103,19 +103,15 @@ class InsertionPlanner:
         self.pre_insertion = self.insertion[0]
 
     # --- geometry -----------------------------------------------------------------------------
-    def _tip_target(self, backoff: float) -> np.ndarray:
-        pose = insertion_pose()
-        target = np.eye(4)
-        target[:2, :2], target[:2, 3], target[2, 3] = pose[:2, :2], pose[:2, 2] - [backoff, 0.0], PLANE_Z
-        return target
-
     def _insertion_path(self) -> np.ndarray:
         """Joint configurations from the pre-insertion pose to the goal, the tip on the hole's
         axis every INSERTION_STEP (IK from the goal outwards, so on the goal's branch)."""
         steps = int(round(PRE_INSERTION_BACKOFF / INSERTION_STEP))
         path, q = [self.goal], self.goal
         for k in range(1, steps + 1):
-            q, residual = self.robot.inverse_kinematics(self._tip_target(k * INSERTION_STEP), q)
+            target = insertion_pose()
+            target[0, 2] -= k * INSERTION_STEP  # back along the hole's axis (+x)
+            q, residual = self.robot.inverse_kinematics(pose_from_se2(target), q)
             if residual > IK_TOLERANCE:
                 raise RuntimeError(f"the insertion line leaves the arm's reach ({residual:.2g} m off)")
             path.append(q)

@@ -24,7 +24,6 @@ from __future__ import annotations
 import functools
 import math
 from copy import deepcopy
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -69,6 +68,13 @@ def se2_matrix(x: float, y: float, heading: float) -> np.ndarray:
 def se2_from_pose(pose: np.ndarray) -> np.ndarray:
     """The SE(2) matrix of a 4x4 pose in the arm's plane (its x, y and rotation about z)."""
     return se2_matrix(pose[0, 3], pose[1, 3], float(np.arctan2(pose[1, 0], pose[0, 0])))
+
+
+def pose_from_se2(pose: np.ndarray) -> np.ndarray:
+    """The 4x4 pose in the arm's plane (z = PLANE_Z) of an SE(2) matrix: an IK target."""
+    target = np.eye(4)
+    target[:2, :2], target[:2, 3], target[2, 3] = pose[:2, :2], pose[:2, 2], PLANE_Z
+    return target
 
 
 def insertion_pose() -> np.ndarray:
@@ -173,26 +179,16 @@ def _with_margins(model: mujoco.MjModel, margin: float) -> mujoco.MjModel:
     return copy
 
 
-@dataclass(frozen=True)
-class GoalConfiguration:
-    """A joint configuration at the insertion pose and its IK residual."""
-
-    q: np.ndarray
-    residual: float
-
-
-def goal_configuration(robot: Robot, checker: ClearanceChecker, attempts: int = 200) -> GoalConfiguration:
+def goal_configuration(robot: Robot, checker: ClearanceChecker, attempts: int = 200) -> np.ndarray:
     """The least bent collision-free IK solution at the insertion pose (module docstring), from
     `attempts` initial guesses drawn by a fixed seed: the same configuration on every call."""
-    target = np.eye(4)
-    pose = insertion_pose()
-    target[:2, :2], target[:2, 3], target[2, 3] = pose[:2, :2], pose[:2, 2], PLANE_Z
+    target = pose_from_se2(insertion_pose())
     guesses = np.random.default_rng(0).uniform(-2.0, 2.0, (attempts, robot.nq))
     best = None
     for guess in guesses:
         q, residual = robot.inverse_kinematics(target, guess)
-        if residual < IK_TOLERANCE and checker.is_clear(q, 0.0) and (best is None or q @ q < best.q @ best.q):
-            best = GoalConfiguration(q, residual)
+        if residual < IK_TOLERANCE and checker.is_clear(q, 0.0) and (best is None or q @ q < best @ best):
+            best = q
     if best is None:
         raise RuntimeError("no collision-free configuration reaches the insertion pose")
     return best
@@ -222,7 +218,7 @@ def planar_robot_and_goal() -> tuple[Robot, np.ndarray]:
     robot = load_robot("planar5")
     model = peg_scene(robot).compile()
     checker = ClearanceChecker(model, qpos_ids(model, robot))
-    return robot, goal_configuration(robot, checker).q
+    return robot, goal_configuration(robot, checker)
 
 
 def qpos_ids(model: mujoco.MjModel, robot: Robot) -> np.ndarray:

@@ -5,6 +5,7 @@ through bounded neural-ODE flows between first covers, coupling-layer baselines,
 * ``flows``: ``BoundedFlow`` (Eqs. 3.23-3.27), ``CouplingFlow``, ``KernelCouplingFlow``.
 * ``field``: ``StableVectorField`` (Eqs. 3.19-3.22) and the ``MLPVectorField`` baseline.
 * ``training``: ``fit`` (velocity matching), ``load_demos``, checkpoints.
+* ``models``: ``build_field(chart, model)``, the experiments' models by name.
 """
 
 from mg_policies.iflow.charts import EuclideanChart, S2Chart, SE2Chart, SE3Chart, SO2Chart, SO3Chart, chart_from_config

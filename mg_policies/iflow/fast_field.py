@@ -32,19 +32,14 @@ def _numpy(params) -> list[tuple[np.ndarray, np.ndarray]]:
     return [(W.detach().double().numpy().copy(), b.detach().double().numpy().copy()) for W, b in params]
 
 
-def _mlp(params: list[tuple[np.ndarray, np.ndarray]], x: np.ndarray, jacobian: bool):
-    """`TanhMLP.apply_params` for one input: (y, ∂y/∂x or None)."""
-    J = None
+def _mlp(params: list[tuple[np.ndarray, np.ndarray]], x: np.ndarray) -> np.ndarray:
+    """`TanhMLP.apply_params` for one input, without the Jacobian."""
     last = len(params) - 1
     for i, (W, b) in enumerate(params):
         x = W @ x + b
-        if jacobian:
-            J = W if J is None else W @ J
         if i < last:
             x = np.tanh(x)
-            if jacobian:
-                J = (1 - x * x)[:, None] * J
-    return x, J
+    return x
 
 
 def _ball_alpha(x: np.ndarray) -> tuple[float, np.ndarray]:
@@ -71,8 +66,7 @@ class FastSE3Field:
             raise TypeError(f"FastSE3Field evaluates a BoundedFlow, got {type(flow).__name__}")
         with torch.no_grad():
             params, psi0 = flow._prepare(torch.zeros(6, dtype=next(field.parameters()).dtype))
-            self.params = _numpy(params)
-            self.psi0 = [p.double().numpy().copy() for p in psi0]
+            params, psi0 = _numpy(params), [p.double().numpy().copy() for p in psi0]
             self.gain = float(field.log_gain.exp())
             self.speed = None if field.speed is None else _numpy(field.speed.effective())
         self.steps = flow.steps
@@ -81,12 +75,12 @@ class FastSE3Field:
         # ψ̃ = c·N(x, t) − ψ(0, t) with the constants folded: the first layer's time column into
         # one bias per step, c into the output layer, ψ(0) into one output offset per step
         scale = float(flow.scale)
-        (W_first, b_first), *self.hidden, (W_last, b_last) = self.params
+        (W_first, b_first), *self.hidden, (W_last, b_last) = params
         times = [step / self.steps for step in range(self.steps)]
         self.first_weight = W_first[:, :6].copy()
         self.first_bias = [b_first + (W_first[:, 6] * t if flow.time_dependent else 0.0) for t in times]
         self.last_weight = scale * W_last
-        self.last_bias = [scale * b_last - psi0 for psi0 in self.psi0]
+        self.last_bias = [scale * b_last - origin for origin in psi0]
 
     def _alpha(self, x_hat: np.ndarray) -> tuple[float, np.ndarray]:
         """α = α_pos·α_ori and its gradient (`_RigidChart.alpha_and_grad`), in float arithmetic
@@ -136,7 +130,7 @@ class FastSE3Field:
         z, J = self._flow(x_hat)
         k = self.gain
         if self.speed is not None:
-            k *= math.exp(math.tanh(float(_mlp(self.speed, z, jacobian=False)[0][0])))
+            k *= math.exp(math.tanh(float(_mlp(self.speed, z)[0])))
         x_hat_dot = -k * np.linalg.solve(J, z)
         body = se3_right_jacobian(xi) @ np.concatenate([x_hat_dot[:3] / self.chart_scale, x_hat_dot[3:]])
         R = x[:3, :3]  # the chart rotates by that of goal·Exp(ξ), which is x to rounding

@@ -33,9 +33,7 @@ def shifted(pose: np.ndarray, dx: float = 0.0, dy: float = 0.0) -> np.ndarray:
 
 
 def configuration_at(env, pose: np.ndarray) -> np.ndarray:
-    target = np.eye(4)
-    target[:2, :2], target[:2, 3], target[2, 3] = pose[:2, :2], pose[:2, 2], scene.PLANE_Z
-    q, residual = env.robot.inverse_kinematics(target, env.goal_configuration)
+    q, residual = env.robot.inverse_kinematics(scene.pose_from_se2(pose), env.goal_configuration)
     assert residual < scene.IK_TOLERANCE
     return q
 

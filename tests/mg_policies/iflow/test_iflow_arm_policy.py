@@ -26,9 +26,9 @@ def env():
 
 
 def start_before_the_hole(env, backoff: float) -> np.ndarray:
-    target = np.eye(4)
-    target[:2, 3], target[2, 3] = env.unwrapped.goal_pose[:2, 2] - [backoff, 0.0], scene.PLANE_Z
-    q, residual = env.unwrapped.robot.inverse_kinematics(target, env.unwrapped.goal_configuration)
+    target = env.unwrapped.goal_pose.copy()
+    target[0, 2] -= backoff
+    q, residual = env.unwrapped.robot.inverse_kinematics(scene.pose_from_se2(target), env.unwrapped.goal_configuration)
     assert residual < scene.IK_TOLERANCE
     return q
 

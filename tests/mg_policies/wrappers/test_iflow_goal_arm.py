@@ -41,9 +41,9 @@ def checkpoint(tmp_path):
 
 def start_before_the_hole(env, backoff: float = 0.3) -> None:
     inner = env.unwrapped
-    target = np.eye(4)
-    target[:2, 3], target[2, 3] = inner.goal_pose[:2, 2] - [backoff, 0.0], scene.PLANE_Z
-    q, _ = inner.robot.inverse_kinematics(target, inner.goal_configuration)
+    target = inner.goal_pose.copy()
+    target[0, 2] -= backoff
+    q, _ = inner.robot.inverse_kinematics(scene.pose_from_se2(target), inner.goal_configuration)
     inner.set_robot_state(q)
 
 

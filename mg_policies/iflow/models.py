@@ -1,0 +1,38 @@
+"""The vector-field models by name, as the experiments and `mg train iflow` build them.
+
+`build_field(chart, model, steps, seed)` on any chart:
+- `bounded`: the stable field (Eqs. 3.19-3.22) through the bounded neural-ODE flow of a
+  time-dependent ψ(x, t) with `steps` Euler steps (`BoundedFlow`);
+- `coupling`: the same stable field through an affine coupling INN (`CouplingFlow`);
+- `kernel`: through a random-Fourier-feature coupling INN (`KernelCouplingFlow`);
+- `mlp`: the unconstrained tangent-space field (`MLPVectorField`).
+Weights are drawn from `seed` (float32).
+"""
+
+from __future__ import annotations
+
+from mg_policies.iflow.charts import Chart
+from mg_policies.iflow.field import MLPVectorField, StableVectorField
+from mg_policies.iflow.flows import BoundedFlow, CouplingFlow, KernelCouplingFlow
+
+MODELS = ("bounded", "coupling", "kernel", "mlp")
+# Euler steps of the bounded flow (5 in the authors' code). On LASA S² at 2 rad, 3000 iterations,
+# 20 steps reproduced BendedLine with MSE 0.17 and GShape 0.05 (10 steps: 0.53 and 0.50); on the
+# peg, 100 demos: 20 steps 100 % success, 10 steps (and a 2.5 m chart box) 50 %
+BOUNDED_STEPS = 20
+
+
+def build_field(
+    chart: Chart, model: str, steps: int = BOUNDED_STEPS, seed: int = 0
+) -> StableVectorField | MLPVectorField:
+    """A fresh field of the named model on `chart` (module docstring)."""
+    if model == "mlp":
+        return MLPVectorField(chart, seed=seed)
+    flows = {
+        "bounded": lambda: BoundedFlow(chart, steps=steps, time_dependent=True, seed=seed),
+        "coupling": lambda: CouplingFlow(chart.dim, seed=seed),
+        "kernel": lambda: KernelCouplingFlow(chart.dim, seed=seed),
+    }
+    if model not in flows:
+        raise ValueError(f"unknown model {model!r}; choose from {list(MODELS)}")
+    return StableVectorField(chart, flows[model](), seed=seed)

@@ -27,3 +27,10 @@ register(
     entry_point="mg_envs.se2_peg:SE2PegEnv",
     max_episode_steps=1000,  # 10 s at 100 Hz
 )
+
+register(
+    id="mg/SE3Pour-v0",
+    entry_point="mg_envs.se3_pour:SE3PourEnv",
+    max_episode_steps=1500,  # 15 s at 100 Hz
+    kwargs={"start": "random", "disturbance": False, "moving_target": False},
+)

@@ -29,6 +29,7 @@ import numpy as np
 import torch
 
 from mg_envs.lie import s2, se2, se3
+from mg_envs.lie.euler import rpy_to_matrix
 from mg_policies.iflow import S2Chart, SE2Chart, SE3Chart, fit, load_demos, save_checkpoint
 from mg_policies.iflow.charts import UNIT_TOLERANCE
 from mg_policies.iflow.models import build_field as build_named_field
@@ -46,12 +47,8 @@ KARCHER_ITERATIONS = 100
 def xyzrpy_to_matrix(rows: np.ndarray) -> np.ndarray:
     """(..., 6) rows x, y, z, roll, pitch, yaw -> (..., 4, 4) poses with R = Rz(yaw)·Ry(pitch)·Rx(roll)."""
     rows = np.asarray(rows, dtype=float)
-    roll, pitch, yaw = rows[..., 3], rows[..., 4], rows[..., 5]
-    cr, sr, cp, sp, cy, sy = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
     pose = np.zeros((*rows.shape[:-1], 4, 4))
-    pose[..., 0, :3] = np.stack([cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr], -1)
-    pose[..., 1, :3] = np.stack([sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr], -1)
-    pose[..., 2, :3] = np.stack([-sp, cp * sr, cp * cr], -1)
+    pose[..., :3, :3] = rpy_to_matrix(rows[..., 3:])
     pose[..., :3, 3] = rows[..., :3]
     pose[..., 3, 3] = 1.0
     return pose

@@ -23,7 +23,7 @@ tested equal to them. Submodules are imported on first use, so that importing
 
 import importlib
 
-__all__ = ["numpy_fast", "s2", "se2", "se3", "so2", "so3"]
+__all__ = ["euler", "numpy_fast", "s2", "se2", "se3", "so2", "so3"]
 
 
 def __getattr__(name: str):

@@ -79,7 +79,7 @@ def _generate(count: int, seed: int, workers: int, progress: bool) -> dict[str, 
     global _planner
     robot, goal_q = scene.planar_robot_and_goal()
     model = scene.peg_scene(robot).compile()
-    _planner = planning.InsertionPlanner(robot, scene.ClearanceChecker(model, scene.qpos_ids(model, robot)), goal_q)
+    _planner = planning.InsertionPlanner(robot, scene.clearance_checker(model, scene.qpos_ids(model, robot)), goal_q)
     found: dict[int, tuple[planning.Trajectory, int]] = {}
     pending = list(range(count))
     context = multiprocessing.get_context("fork")

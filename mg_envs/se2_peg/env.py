@@ -7,11 +7,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from mg_envs.core.arm_env import ArmEnv
-from mg_envs.core.goal_env import GoalEnv
-from mg_envs.core.rewards import reach_reward
+from mg_envs.core.arm_goal_env import ArmGoalEnv
 from mg_envs.se2_peg.scene import (
-    ClearanceChecker,
+    clearance_checker,
     draw_start,
     insertion_pose,
     peg_scene,
@@ -37,7 +35,7 @@ def goal_errors(achieved: np.ndarray, desired: np.ndarray) -> tuple[np.ndarray, 
     return distance, np.abs(np.arctan2(cross, dot))
 
 
-class SE2PegEnv(ArmEnv, GoalEnv):
+class SE2PegEnv(ArmGoalEnv):
     """The 5-DoF planar arm brings a peg held at its tip into a hole in a wall.
 
     Thesis Sec. 3.4.2 (Fig. 3.10). The scene (`mg_envs.se2_peg.scene`): a 10 cm peg, 3 cm
@@ -90,7 +88,7 @@ class SE2PegEnv(ArmEnv, GoalEnv):
     - v0: initial version.
     """
 
-    failure_flags = ("collision", "diverged")
+    goal_errors = staticmethod(goal_errors)
 
     def __init__(self, render_mode: str | None = None, width: int = 480, height: int = 480):
         robot, self.goal_configuration = planar_robot_and_goal()
@@ -105,7 +103,7 @@ class SE2PegEnv(ArmEnv, GoalEnv):
             height=height,
             camera={"lookat": (0.25, 0.0, 0.1), "distance": 3.4, "azimuth": 90.0, "elevation": -89.0},
         )
-        self.checker = ClearanceChecker(model, self.qpos_ids)
+        self.checker = clearance_checker(model, self.qpos_ids)
         self.goal_pose = insertion_pose()
         self._desired_goal = se2_goal_vector(self.goal_pose)
         self._collided = False
@@ -141,28 +139,11 @@ class SE2PegEnv(ArmEnv, GoalEnv):
             "desired_goal": self._desired_goal.copy(),
         }
 
-    def compute_reward(self, achieved_goal, desired_goal, info):
-        """exp(-d / 0.1 - theta), vectorised over leading dimensions (for HER)."""
-        return reach_reward(*goal_errors(np.asarray(achieved_goal), np.asarray(desired_goal)))
-
-    def compute_terminated(self, achieved_goal, desired_goal, info):
-        return bool(info["collision"] or info["diverged"])
-
-    def compute_truncated(self, achieved_goal, desired_goal, info):
-        return False
-
-    def _get_reward(self, action: np.ndarray) -> tuple[float, dict[str, float]]:
-        distance, angle = goal_errors(self._achieved_goal(), self._desired_goal)
-        return float(reach_reward(distance, angle)), {"distance": float(distance), "angle": float(angle)}
+    def _desired_goal_now(self) -> np.ndarray:
+        return self._desired_goal
 
     def evaluate(self) -> dict[str, Any]:
-        distance, angle = goal_errors(self._achieved_goal(), self._desired_goal)
+        distance, angle = self._errors()
         self._collided = self._collided or self.robot_in_contact()
         success = bool(distance < POSITION_TOLERANCE and angle < ANGLE_TOLERANCE)
         return {"success": success, "is_success": success, "collision": self._collided}
-
-    def _terminated(self, info: dict[str, Any]) -> bool:
-        return self.compute_terminated(None, None, info)
-
-    def _reset_info(self) -> dict[str, Any]:
-        return {**self.evaluate(), "diverged": False}

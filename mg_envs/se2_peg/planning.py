@@ -5,7 +5,7 @@ One demonstration (`InsertionPlanner.plan`) is:
 1. **approach**: RRT-Connect (OMPL, `ompl.geometric.RRTConnect`) in the 5-D joint space from the
    start to the pre-insertion configuration (the peg aligned with the hole's axis, its end
    20 cm before the wall), every state keeping `APPROACH_CLEARANCE` (15 cm) from the walls
-   and 1 cm between the arm's links by the scene's own MuJoCo model (`scene.ClearanceChecker`),
+   and 1 cm between the arm's links by the scene's own MuJoCo model (`scene.clearance_checker`),
    and the peg's heading within 90 degrees of the hole's axis (`MAX_HEADING`),
    so that the demonstrations come to the hole's axis through free space: planned paths run
    along the edge of the free space, and with 1.5 cm they slid along the wall, which the
@@ -39,12 +39,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mg_envs.core.clearance import ClearanceChecker
 from mg_envs.robots import Robot
 from mg_envs.se2_peg.scene import (
     IK_TOLERANCE,
     PEG_HALF_WIDTH,
     PEG_LENGTH,
-    ClearanceChecker,
     insertion_pose,
     pose_from_se2,
     se2_from_pose,

@@ -15,19 +15,19 @@ the hole's bottom, heading 0 (into the wall). `goal_configuration` is one joint 
 that pose, the least bent (smallest ‖q‖) of collision-free inverse-kinematics solutions.
 
 `draw_start` draws the start configurations of the env and of the demonstrations.
-`ClearanceChecker` measures the robot's clearance to the walls and between its own links on a
-copy of the scene whose geoms carry a contact margin: the planner's and the start sampler's check.
+`clearance_checker` measures the robot's clearance to the walls and between its own links
+(`mg_envs.core.clearance`): the planner's and the start sampler's check.
 """
 
 from __future__ import annotations
 
 import functools
 import math
-from copy import deepcopy
 
 import mujoco
 import numpy as np
 
+from mg_envs.core.clearance import ClearanceChecker
 from mg_envs.core.scene import arm_scene
 from mg_envs.robots import Robot, load_robot
 
@@ -121,62 +121,10 @@ def peg_scene(robot: Robot) -> mujoco.MjSpec:
     return spec
 
 
-class ClearanceChecker:
-    """The robot's clearances at q: the smallest distance between a robot geom (peg included)
-    and the walls (`wall_*` geoms), and between two of its own non-adjacent links, by
-    MuJoCo's collision detection on a copy of the scene with contact margins (up to
-    CHECK_MARGIN; farther counts as CHECK_MARGIN)."""
-
-    def __init__(self, model: mujoco.MjModel, qpos_ids: np.ndarray):
-        self.model = _with_margins(model, CHECK_MARGIN)
-        self.data = mujoco.MjData(self.model)
-        self.qpos_ids = np.asarray(qpos_ids)
-        self._wall = np.array([self.model.geom(g).name.startswith("wall_") for g in range(self.model.ngeom)])
-        floor = self.model.geom("floor").id  # the links pass 7 cm above it: its contacts would only cost time
-        self.model.geom_contype[floor] = self.model.geom_conaffinity[floor] = 0
-
-    def _collide(self, q: np.ndarray) -> np.ndarray:
-        """The contacts' distances at q (their geoms in `self.data.contact.geom`)."""
-        self.data.qpos[self.qpos_ids] = q
-        mujoco.mj_kinematics(self.model, self.data)
-        mujoco.mj_collision(self.model, self.data)
-        return self.data.contact.dist
-
-    def _split(self, distances: np.ndarray) -> tuple[float, float]:
-        on_wall = self._wall[self.data.contact.geom].any(axis=1)
-        walls, links = distances[on_wall], distances[~on_wall]
-        return (
-            float(min(walls.min(), CHECK_MARGIN)) if len(walls) else CHECK_MARGIN,
-            float(min(links.min(), CHECK_MARGIN)) if len(links) else CHECK_MARGIN,
-        )
-
-    def clearances(self, q: np.ndarray) -> tuple[float, float]:
-        """(to the walls, between the robot's links) at q, in metres."""
-        distances = self._collide(q)
-        return self._split(distances) if len(distances) else (CHECK_MARGIN, CHECK_MARGIN)
-
-    def distance(self, q: np.ndarray) -> float:
-        """The smaller of the two clearances at q."""
-        return min(self.clearances(q))
-
-    def is_clear(self, q: np.ndarray, walls: float, links: float | None = None) -> bool:
-        """Whether the robot keeps `walls` from the walls and `links` (default `walls`) between its links."""
-        links = walls if links is None else links
-        distances = self._collide(q)
-        if not len(distances) or distances.min() >= max(walls, links):
-            return True  # the common case, without splitting the contacts
-        to_walls, between_links = self._split(distances)
-        return to_walls >= walls and between_links >= links
-
-
-def _with_margins(model: mujoco.MjModel, margin: float) -> mujoco.MjModel:
-    """A copy of `model` whose geoms all carry the contact margin `margin`. Its midphase is off:
-    MuJoCo's midphase (the bounding-volume tree of a body's geoms, here the world's walls) tests
-    the geoms' boxes without their margins, and so skipped the peg 2 mm from the hole's bottom."""
-    copy = deepcopy(model)
-    copy.geom_margin[:] = margin
-    copy.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_MIDPHASE)
-    return copy
+def clearance_checker(model: mujoco.MjModel, qpos_ids: np.ndarray) -> ClearanceChecker:
+    """The robot's clearances to the walls (`wall_*` geoms) and between its links, with the
+    floor left out (the links pass 7 cm above it: its contacts would only cost time)."""
+    return ClearanceChecker(model, qpos_ids, obstacles=("wall_",), ignored=("floor",), margin=CHECK_MARGIN)
 
 
 def goal_configuration(robot: Robot, checker: ClearanceChecker, attempts: int = 200) -> np.ndarray:
@@ -217,7 +165,7 @@ def planar_robot_and_goal() -> tuple[Robot, np.ndarray]:
     """The planar arm and its goal configuration, computed once per process (200 IK solves)."""
     robot = load_robot("planar5")
     model = peg_scene(robot).compile()
-    checker = ClearanceChecker(model, qpos_ids(model, robot))
+    checker = clearance_checker(model, qpos_ids(model, robot))
     return robot, goal_configuration(robot, checker)
 
 

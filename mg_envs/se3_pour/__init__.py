@@ -1,4 +1,11 @@
-"""The SE(3) pouring task (thesis Sec. 3.4.3), to come as `mg/SE3Pour-v0`.
+"""`mg/SE3Pour-v0`: the 7-DoF arm pours 4 balls from a cup into a pot (thesis Sec. 3.4.3).
 
-* ``scene``: the arm with a cup of 4 balls, a table and a pot; ball counts.
+* ``scene``: the geometry (the cup held by its side, balls, table, pot) and ball counting.
+* ``poses``: the pouring pose, the goal configuration and the start sets.
+* ``events``: the force pulses of the disturbance scenario and the moving pot.
+* ``env``: `SE3PourEnv`.
 """
+
+from mg_envs.se3_pour.env import SE3PourEnv
+
+__all__ = ["SE3PourEnv"]

@@ -8,7 +8,10 @@ J holds the rows of the end-effector Jacobian (pinocchio, `Robot.frame_jacobian`
 angular), world axes) that the task controls: all six for SE(3), (x, y, yaw) for the planar arm's
 SE(2), the linear three for a position task; λ damps the inverse near singularities (damped
 least squares); the second term pulls towards a rest posture inside the task's null space, where
-it does not disturb v (exactly so as λ -> 0). qdot* is then scaled as a whole into the robot's
+it does not disturb v (exactly so as λ -> 0). The controlled frame may sit at a fixed offset from
+the end effector (`tool_offset`, e.g. the pouring task's cup 10 cm beyond the flange): its
+Jacobian is the end effector's with the linear rows shifted by the lever arm r (world axes),
+J_v' = J_v - [r]× J_ω. qdot* is then scaled as a whole into the robot's
 velocity limits, so the end effector keeps the twist's direction when it saturates.
 `joint_acceleration` gives a* = k_v (qdot* - qdot) for acceleration-controlled envs.
 
@@ -52,7 +55,9 @@ class OperationalSpaceController:
         task: "se3", "se2" (the twist is (vx, vy, ω_z)) or "position" (v only).
         rest: the posture the null-space term pulls towards (default: mid-range).
         gains: `OSCGains` (defaults if None).
-        frame: the controlled frame (default: the robot's end effector).
+        frame: the robot frame the controlled frame is fixed to (default: its end effector).
+        tool_offset: the controlled frame's 4x4 pose in `frame` (default: identity); only its
+            translation matters to the Jacobian.
     """
 
     def __init__(
@@ -62,10 +67,14 @@ class OperationalSpaceController:
         rest: np.ndarray | None = None,
         gains: OSCGains | None = None,
         frame: str | None = None,
+        tool_offset: np.ndarray | None = None,
     ):
         if task not in TASK_ROWS:
             raise ValueError(f"task must be one of {tuple(TASK_ROWS)}, got {task!r}")
         self.robot, self.task, self.frame = robot, task, frame
+        self.lever = None if tool_offset is None else np.asarray(tool_offset, dtype=float)[:3, 3].copy()
+        if self.lever is not None and not np.any(self.lever):
+            self.lever = None
         self.rows = list(TASK_ROWS[task])
         self.n_arm = len(robot.arm_joint_names)
         self.gains = gains or OSCGains()
@@ -75,7 +84,12 @@ class OperationalSpaceController:
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """The task rows of the end-effector Jacobian over the arm joints, (len(rows), n_arm)."""
-        return self.robot.frame_jacobian(q, self.frame)[self.rows, : self.n_arm]
+        jacobian = self.robot.frame_jacobian(q, self.frame)[:, : self.n_arm]
+        if self.lever is not None:
+            lever = self.robot.fk(q, self.frame)[:3, :3] @ self.lever  # r in world axes
+            jacobian = jacobian.copy()
+            jacobian[:3] -= np.cross(lever, jacobian[3:], axis=0)  # J_v - [r]x J_w, column by column
+        return jacobian[self.rows]
 
     def joint_velocity(self, q: np.ndarray, twist: np.ndarray) -> np.ndarray:
         """qdot* (module docstring) for the desired twist, within the velocity limits."""

@@ -6,12 +6,19 @@ field gives the end effector's velocity at its pose x towards the goal pose, wor
 (`mg_policies.arm.osc`, the damped Jacobian pseudoinverse with the goal configuration as the
 null-space posture) turns it into joint velocities. In joint space (`space="joint"`, the
 configuration-space baseline) the field's velocity at q towards the goal configuration is the
-joint velocity itself. Either way the joint velocity is divided by the robot's velocity
+joint velocity itself. In Euler-angle space (`space="euler"`, the pouring task's baseline: a
+field on R⁶ of the position and roll, pitch, yaw, `mg_envs.lie.euler`) the field's velocity
+at the pose's principal angles is integrated over one control step into the next desired pose,
+which position control reaches: its inverse kinematics from the current joints, as the joint
+velocity (q_d - q)/dt. Either way the joint velocity is divided by the robot's velocity
 limits and, where a joint would exceed its limit, scaled down as a whole (the direction kept),
 which is the env's normalised velocity action.
 
 The env provides `tip_pose()` (the end effector's pose: 3x3 for SE(2), 4x4 for SE(3)),
-`goal_pose`, `goal_configuration`, `q`, `robot` and velocity control (`mg/SE2Peg-v0` does).
+`goal_pose`, `goal_configuration`, `q`, `robot` and velocity control (`mg/SE2Peg-v0` and
+`mg/SE3Pour-v0` do), and `tip_offset` where the controlled frame is not the robot's end effector
+(the pouring task's cup). The goal is the env's `goal_pose` at each query, so a goal that moves
+(the pouring task's moving pot) is followed.
 `actions(envs)` serves many envs with one batched field query (evaluations step their
 episodes in lockstep).
 """
@@ -24,9 +31,11 @@ import gymnasium as gym
 import numpy as np
 import torch
 
+from mg_envs.lie.euler import matrix_to_rpy, rpy_to_matrix
 from mg_policies.arm.osc import OperationalSpaceController
 
-SPACES = ("task", "joint")
+SPACES = ("task", "joint", "euler")
+IK_ITERATIONS = 20  # for the Euler-angle space's position control, from the current joints
 OSC_TASKS = {(3, 3): "se2", (4, 4): "se3"}
 
 
@@ -50,18 +59,20 @@ class ArmFieldPolicy:
         self.env, self.field, self.space = env, field, space
         self.dtype = next(field.parameters()).dtype
         self.velocity_limits = inner.robot.velocity_limits[: inner.n_arm]
-        goal = inner.goal_pose if space == "task" else inner.goal_configuration
-        self.goal = torch.as_tensor(np.asarray(goal, dtype=float), dtype=self.dtype)
         self.osc = None
+        if space == "euler" and inner.goal_pose.shape != (4, 4):
+            raise ValueError(f"the Euler-angle space needs an SE(3) goal pose, got shape {inner.goal_pose.shape}")
         if space == "task":
             task = OSC_TASKS[tuple(inner.goal_pose.shape)]
-            self.osc = OperationalSpaceController(inner.robot, task=task, rest=inner.goal_configuration)
+            self.osc = OperationalSpaceController(
+                inner.robot, task=task, rest=inner.goal_configuration, tool_offset=getattr(inner, "tip_offset", None)
+            )
 
-    def _velocities(self, points: np.ndarray, goal: np.ndarray | None) -> np.ndarray:
-        """The field at a batch of points towards `goal` (default the env's), float64 out."""
-        goal = self.goal if goal is None else torch.as_tensor(np.asarray(goal, dtype=float), dtype=self.dtype)
+    def _velocities(self, points: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """The field at a batch of points towards `goals` (one, or one per point), float64 out."""
         with torch.no_grad():
             x = torch.as_tensor(points, dtype=self.dtype)
+            goal = torch.as_tensor(np.asarray(goals, dtype=float), dtype=self.dtype)
             return self.field.velocity(x, goal.expand_as(x)).to(torch.float64).numpy()
 
     def _normalised(self, joint_velocity: np.ndarray) -> np.ndarray:
@@ -74,9 +85,33 @@ class ArmFieldPolicy:
         inners = [env.unwrapped for env in envs]
         qs = np.stack([inner.q[: inner.n_arm] for inner in inners])
         if self.space == "joint":
-            return np.stack([self._normalised(v) for v in self._velocities(qs, goal)])
-        twists = self._velocities(np.stack([inner.tip_pose() for inner in inners]), goal)
+            goals = np.stack([inner.goal_configuration for inner in inners]) if goal is None else goal
+            return np.stack([self._normalised(v) for v in self._velocities(qs, goals)])
+        goals = np.stack([inner.goal_pose for inner in inners]) if goal is None else goal
+        poses = np.stack([inner.tip_pose() for inner in inners])
+        if self.space == "euler":
+            return self._euler_actions(inners, qs, poses, goals)
+        twists = self._velocities(poses, goals)
         return np.stack([self._normalised(self.osc.joint_velocity(q, v)) for q, v in zip(qs, twists)])
+
+    def _euler_actions(self, inners, qs: np.ndarray, poses: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """Position control along the Euler-angle field (module docstring)."""
+
+        def coordinates(pose: np.ndarray) -> np.ndarray:
+            return np.concatenate([pose[..., :3, 3], matrix_to_rpy(pose[..., :3, :3])], -1)
+
+        goals = np.broadcast_to(goals, poses.shape)
+        velocities = self._velocities(coordinates(poses), coordinates(goals))
+        actions = []
+        for inner, q, pose, velocity in zip(inners, qs, poses, velocities):
+            desired = coordinates(pose) + velocity * inner.control_dt
+            target = np.eye(4)
+            target[:3, :3], target[:3, 3] = rpy_to_matrix(desired[3:]), desired[:3]
+            offset = getattr(inner, "tip_offset", None)
+            flange = target if offset is None else target @ np.linalg.inv(offset)
+            q_desired, _ = inner.robot.inverse_kinematics(flange, q, iterations=IK_ITERATIONS)
+            actions.append(self._normalised((q_desired - q) / inner.control_dt))
+        return np.stack(actions)
 
     def __call__(self, obs=None, goal: np.ndarray | None = None) -> np.ndarray:
         """The action for the policy's own env now, towards `goal` (default the env's): it reads

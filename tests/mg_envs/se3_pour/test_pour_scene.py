@@ -7,9 +7,9 @@ import pytest
 from support.arm_tasks import JointStateTask
 
 from mg_envs.robots import load_robot
-from mg_envs.se3_pour import scene
+from mg_envs.se3_pour import poses, scene
 
-UPRIGHT = np.array([2.5, 0.6, 0.0, -1.2, 0.0, -1.8, 0.0])  # the cup upright, the arm turned away from the table
+UPRIGHT = poses.pour_configurations()[0]  # the pre-pour configuration: the cup upright over the pot
 
 
 @pytest.fixture
@@ -28,11 +28,14 @@ def hold(task, seconds: float, joint_velocity=None) -> None:
         assert not terminated
 
 
-def test_the_cup_stands_upright_beyond_the_flange_with_its_balls_on_its_base(task):
+def test_the_cup_stands_upright_beside_the_flange_with_its_balls_on_its_base(task):
     pose = scene.cup_pose(task.model, task.data)
-    np.testing.assert_allclose(pose[:3, 2], [0, 0, 1], atol=1e-9)
+    np.testing.assert_allclose(pose[:3, 2], [0, 0, 1], atol=1e-6)
     flange = task.robot.fk(UPRIGHT)
-    np.testing.assert_allclose(pose[:3, 3], flange[:3, 3] + scene.CUP_OFFSET * flange[:3, 2], atol=1e-9)
+    np.testing.assert_allclose(pose, flange @ scene.cup_offset_from_flange(), atol=1e-12)  # pinocchio = MuJoCo
+    axis_point = flange[:3, 3] + scene.CUP_OFFSET * flange[:3, 2]  # the cup's axis passes here, mid-height
+    middle = pose[:3, 3] + 0.5 * (scene.WALL + scene.CUP_HEIGHT) * pose[:3, 2]
+    np.testing.assert_allclose(middle, axis_point, atol=1e-12)
     assert scene.balls_in_cup(task.model, task.data) == 4 and scene.balls_in_pot(task.model, task.data) == 0
 
 
@@ -41,21 +44,22 @@ def test_an_upright_cup_keeps_its_four_balls_for_two_seconds(task):
     assert scene.balls_in_cup(task.model, task.data) == 4
 
 
-def test_a_tilted_full_cup_empties(task):
+def test_turning_the_last_joint_pours_the_cup_into_the_pot(task):
     hold(task, 0.5)
-    tilt = np.zeros(7)
-    tilt[5] = 1.0  # joint 6 at 1 rad/s for 3 s: the cup nearly upside down
-    hold(task, 3.0, tilt)
-    hold(task, 0.5)
-    assert np.degrees(np.arccos(scene.cup_pose(task.model, task.data)[2, 2])) > 150
+    turn = np.zeros(7)
+    turn[6] = 1.0  # joint 7 at 1 rad/s for 2.44 s: the cup turned by the pouring tilt about the flange's axis
+    hold(task, poses.POUR_TILT, turn)
+    hold(task, 1.0)
+    assert np.degrees(np.arccos(scene.cup_pose(task.model, task.data)[2, 2])) == pytest.approx(140, abs=2)
     assert scene.balls_in_cup(task.model, task.data) == 0
+    assert scene.balls_in_pot(task.model, task.data) == 4
 
 
 def test_balls_dropped_over_the_pot_stay_in_it(task):
     for i, (dx, dy) in enumerate(scene.BALL_OFFSETS):
         joint = task.model.joint(f"ball_{i}")
         address = joint.qposadr[0]
-        task.data.qpos[address : address + 3] = [scene.POT_CENTER[0] + 2 * dx, scene.POT_CENTER[1] + 2 * dy, 0.6]
+        task.data.qpos[address : address + 3] = [scene.POT_CENTER[0] + 2 * dx, scene.POT_CENTER[1] + 2 * dy, 0.9]
     mujoco.mj_forward(task.model, task.data)
     hold(task, 1.5)
     assert scene.balls_in_pot(task.model, task.data) == 4

@@ -1,0 +1,178 @@
+"""The poses of the pouring task: the pouring pose, the goal configuration and the start sets.
+
+All poses are the cup frame's (`scene.cup_pose`: the centre of the cup's base, z along its
+axis), 4x4 in the world frame.
+
+- **Upright frames** `upright_frame(azimuth)`: the cup's axis vertical and its x axis (the
+  flange's axis, `scene.cup_frame_in_link7`) horizontal at `azimuth` (rad from the world's x).
+- **The pouring pose** `pour_pose(pot)`: the upright frame at `POUR_AZIMUTH`, the default
+  pot's azimuth seen from the arm's base (the hand reaching out towards the pot), turned by
+  `POUR_TILT` (140 degrees) about the flange's axis, the rim's centre `RIM_HEIGHT` above the
+  pot's bottom centre (11 cm above the pot's rim). Turned by 120 degrees the cup kept some
+  balls (friction); by 135 degrees or more all 4 fell into the pot at any tilt speed from 1 to
+  3 s. With a moving pot the pose translates with it (the thesis's LogMap origin at the current
+  target); its rotation stays.
+- **The goal configuration**: the arm at the pouring pose for the default pot, reached from the
+  elbow-up posture `NOMINAL_POSTURE` by resolved rates through the upright pre-pour pose (the
+  pouring pose untilted), each refined by inverse kinematics: the same joints on every call.
+- **Start sets** (`draw_start`), the cup upright within `START_MAX_TILT` so that it holds its
+  balls, the robot `START_CLEARANCE` from the table, the pot, the floor and itself:
+  - `close`: the cup 10-25 cm from the pouring pose's position, heading (the azimuth of its x
+    axis) within 45 degrees of the pre-pour pose's;
+  - `far`: the cup 45-90 cm from it, any heading;
+  - `random`: joint angles uniform over the joint ranges, redrawn until the cup is upright, the
+    robot clear, and the cup above the table top by 15 cm;
+  - `demo`: the demonstrations' starts, 10-90 cm away, heading within 90 degrees.
+  `close`, `far` and `demo` draw the cup's pose in the workspace box `START_BOX` and solve its
+  inverse kinematics from the goal configuration and the nominal posture.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import mujoco
+import numpy as np
+
+from mg_envs.core.clearance import ClearanceChecker
+from mg_envs.robots import Robot, load_robot
+from mg_envs.se3_pour import scene
+
+POUR_TILT = math.radians(140.0)
+RIM_HEIGHT = 0.19  # m above the pot's bottom centre (its rim is 8 cm high)
+DEFAULT_POT = np.array([*scene.POT_CENTER, scene.TABLE_TOP])
+POUR_AZIMUTH = math.atan2(DEFAULT_POT[1], DEFAULT_POT[0])  # the default pot's, seen from the base
+NOMINAL_POSTURE = np.array([0.0, 0.7, 0.0, -1.4, 0.0, -0.5, 0.0])  # elbow up, flange horizontal
+START_SETS = ("close", "far", "random", "demo")
+START_MAX_TILT = math.radians(15.0)
+START_CLEARANCE = 0.05  # m from the table, the pot and the floor
+START_SELF_CLEARANCE = 0.01  # m between non-adjacent links
+START_BOX = ((0.15, 0.85), (-0.7, 0.6), (0.6, 1.0))  # m: where start cups are drawn (x, y, z of the base)
+START_DISTANCES = {"close": (0.10, 0.25), "far": (0.45, 0.90), "demo": (0.10, 0.90)}
+START_HEADINGS = {"close": math.radians(45.0), "far": math.pi, "demo": math.pi / 2}
+RANDOM_START_HEIGHT = scene.TABLE_TOP + 0.15
+IK_TOLERANCE = 1e-4
+RESOLVED_RATE_STEPS = 600
+
+
+def upright_frame(azimuth: float) -> np.ndarray:
+    """The 3x3 rotation of an upright cup whose x axis points horizontally at `azimuth`."""
+    u = np.array([math.cos(azimuth), math.sin(azimuth), 0.0])
+    return np.column_stack([u, [-u[1], u[0], 0.0], [0.0, 0.0, 1.0]])
+
+
+def _axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    rotation = np.zeros(9)
+    quaternion = np.r_[math.cos(angle / 2), math.sin(angle / 2) * axis]
+    mujoco.mju_quat2Mat(rotation, quaternion)
+    return rotation.reshape(3, 3)
+
+
+def pre_pour_pose(pot: np.ndarray = DEFAULT_POT) -> np.ndarray:
+    """The pouring pose untilted: the cup upright where the pouring pose has its base."""
+    pose = pour_pose(pot)
+    pose[:3, :3] = upright_frame(POUR_AZIMUTH)
+    return pose
+
+
+def pour_pose(pot: np.ndarray = DEFAULT_POT) -> np.ndarray:
+    """The pouring pose for a pot whose bottom centre is at `pot` (module docstring)."""
+    upright = upright_frame(POUR_AZIMUTH)
+    pose = np.eye(4)
+    pose[:3, :3] = _axis_rotation(upright[:, 0], POUR_TILT) @ upright
+    rim = np.asarray(pot, dtype=float) + [0.0, 0.0, RIM_HEIGHT]
+    pose[:3, 3] = rim - (scene.CUP_HEIGHT + scene.WALL) * pose[:3, 2]
+    return pose
+
+
+def pour_checker(model: mujoco.MjModel, qpos_ids: np.ndarray) -> ClearanceChecker:
+    """Clearances to the table, the pot and the floor, and between the links (balls left out)."""
+    return ClearanceChecker(model, qpos_ids, obstacles=("table", "pot_", "floor"), ignored=("ball_",))
+
+
+def resolved_rates(robot: Robot, q: np.ndarray, target: np.ndarray, rest: np.ndarray) -> np.ndarray:
+    """The joints after `RESOLVED_RATE_STEPS` kinematic steps (10 ms) of operational-space
+    control towards the cup pose `target`, with `rest` as the null-space posture."""
+    from mg_policies.arm.osc import OperationalSpaceController, twist_towards
+
+    osc = OperationalSpaceController(robot, "se3", rest=rest, tool_offset=scene.cup_offset_from_flange())
+    offset = scene.cup_offset_from_flange()
+    q = np.asarray(q, dtype=float).copy()
+    for _ in range(RESOLVED_RATE_STEPS):
+        q = q + 0.01 * osc.joint_velocity(q, twist_towards(robot.fk(q) @ offset, target, 3.0))
+    return q
+
+
+@functools.cache
+def pour_configurations() -> tuple[np.ndarray, np.ndarray]:
+    """The arm at the pre-pour and at the pouring pose (module docstring), computed once per
+    process: the pose path's null-space postures of the demonstrations."""
+    robot = load_robot("iiwa14")
+    offset_inverse = np.linalg.inv(scene.cup_offset_from_flange())
+    configurations = []
+    q = NOMINAL_POSTURE
+    for target in (pre_pour_pose(), pour_pose()):
+        q, error = robot.inverse_kinematics(target @ offset_inverse, resolved_rates(robot, q, target, NOMINAL_POSTURE))
+        if error > IK_TOLERANCE:
+            raise RuntimeError(f"the pose {target} was not reached (error {error:.2g})")
+        configurations.append(q)
+    return configurations[0], configurations[1]
+
+
+def goal_configuration() -> np.ndarray:
+    """The arm at the pouring pose for the default pot (module docstring)."""
+    return pour_configurations()[1].copy()
+
+
+def cup_tilt(pose: np.ndarray) -> float:
+    """The angle (rad) between the cup's axis and the vertical."""
+    return math.acos(min(1.0, max(-1.0, pose[2, 2])))
+
+
+def heading(pose: np.ndarray) -> float:
+    """The azimuth (rad) of the cup's x axis."""
+    return math.atan2(pose[1, 0], pose[0, 0])
+
+
+def _draw_cup_pose(rng: np.random.Generator, kind: str, goal: np.ndarray) -> np.ndarray:
+    """An upright cup pose of a start set (module docstring), before its kinematics are checked."""
+    low_distance, high_distance = START_DISTANCES[kind]
+    while True:
+        position = np.array([rng.uniform(*bounds) for bounds in START_BOX])
+        if low_distance <= np.linalg.norm(position - goal[:3, 3]) <= high_distance:
+            break
+    azimuth = POUR_AZIMUTH + rng.uniform(-START_HEADINGS[kind], START_HEADINGS[kind])
+    tilt_axis = rng.normal(size=3) * [1.0, 1.0, 0.0]
+    tilt_axis /= np.linalg.norm(tilt_axis)
+    pose = np.eye(4)
+    pose[:3, :3] = _axis_rotation(tilt_axis, rng.uniform(0.0, START_MAX_TILT)) @ upright_frame(azimuth)
+    pose[:3, 3] = position
+    return pose
+
+
+def _start_is_valid(robot: Robot, checker: ClearanceChecker, q: np.ndarray) -> bool:
+    pose = robot.fk(q) @ scene.cup_offset_from_flange()
+    return cup_tilt(pose) <= START_MAX_TILT + 1e-6 and checker.is_clear(q, START_CLEARANCE, START_SELF_CLEARANCE)
+
+
+def draw_start(rng: np.random.Generator, kind: str, robot: Robot, checker: ClearanceChecker) -> np.ndarray:
+    """A start configuration of the set `kind` (module docstring), drawn with `rng`."""
+    if kind not in START_SETS:
+        raise ValueError(f"start must be one of {START_SETS}, got {kind!r}")
+    offset_inverse = np.linalg.inv(scene.cup_offset_from_flange())
+    guesses = (goal_configuration(), NOMINAL_POSTURE)
+    for _ in range(10_000):
+        if kind == "random":
+            q = rng.uniform(robot.q_lower, robot.q_upper)
+            if (robot.fk(q) @ scene.cup_offset_from_flange())[2, 3] < RANDOM_START_HEIGHT:
+                continue
+            if _start_is_valid(robot, checker, q):
+                return q
+            continue
+        target = _draw_cup_pose(rng, kind, pour_pose()) @ offset_inverse
+        for guess in guesses:
+            q, error = robot.inverse_kinematics(target, guess)
+            if error < IK_TOLERANCE and _start_is_valid(robot, checker, q):
+                return q
+    raise RuntimeError(f"no {kind!r} start configuration found in 10,000 draws")

@@ -32,6 +32,11 @@ def positive_int(text: str) -> int:
     return _number(text, int, 1, "an integer >= 1")
 
 
+def non_negative_int(text: str) -> int:
+    """An argparse type: a count, an integer >= 0."""
+    return _number(text, int, 0, "an integer >= 0")
+
+
 def seed_int(text: str) -> int:
     """An argparse type: a seed, an integer >= 0 (numpy and gymnasium reject negative seeds)."""
     return _number(text, int, 0, "an integer >= 0")

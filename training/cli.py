@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from training.arguments import UsageError, positive_float, positive_int, seed_int, torch_device
+from training.arguments import UsageError, non_negative_int, positive_float, positive_int, seed_int, torch_device
 
 
 class CommandParser(argparse.ArgumentParser):
@@ -249,6 +249,47 @@ def cmd_eval_peg(args: argparse.Namespace) -> None:
     print(f"wrote {out}/success_vs_data.png, {out}/demonstrations.png and the fitted fields in {out}/checkpoints")
 
 
+def cmd_eval_pour(args: argparse.Namespace) -> None:
+    from pathlib import Path
+
+    from mg_envs.se3_pour.demos import pour_demonstrations
+    from training import eval_pour
+    from training.arguments import parse_list
+    from training.report import format_table, report, run_metadata
+    from training.runner import run_jobs, runner_kwargs
+
+    models = parse_list(args.models, eval_pour.MODELS, "models")
+    starts = parse_list(args.starts, eval_pour.STARTS, "starts")
+    scenarios = parse_list(args.scenarios, eval_pour.SCENARIOS, "scenarios")
+    out = Path(args.out or (Path(args.json).with_suffix("") if args.json else "runs/pour"))
+    checkpoints = out / "checkpoints"
+    checkpoints.mkdir(parents=True, exist_ok=True)
+    demos = pour_demonstrations(args.demos + args.held_out, seed=0)  # generated (or found) once, before the fits
+    fits = [
+        eval_pour.PourFit(m, args.seed, args.iterations, str(checkpoints / f"{m}.pt"), args.demos, args.held_out)
+        for m in models
+    ]
+    fitted = run_jobs(eval_pour.run_pour_fit, fits, desc="fit pour fields", unit="fit", **runner_kwargs(args))
+    jobs = [
+        eval_pour.PourEpisodes(fit.model, fit.checkpoint, start, scenario, args.seed, args.episodes)
+        for fit in fits
+        for start in starts
+        for scenario in scenarios
+    ]
+    rows = run_jobs(eval_pour.run_pour_episodes, jobs, desc="eval pour", unit="cell", **runner_kwargs(args))
+    train_times = {row["model"]: row["train_time_s"] for row in fitted}
+    for row in rows:
+        row["train_time_s"] = train_times[row["model"]]
+    print(format_table(fitted))
+    meta = run_metadata(
+        args.seed, iterations=args.iterations, demos=args.demos, checkpoints=str(checkpoints), fit_quality=fitted
+    )
+    report("eval pour", rows, meta, args.json)
+    eval_pour.plot_pour_results(rows, out / "pour_results.png")
+    eval_pour.plot_demonstrations(demos.subset(args.demos), out / "demonstrations.png")
+    print(f"wrote {out}/pour_results.png, {out}/demonstrations.png and the fitted fields in {checkpoints}")
+
+
 def cmd_train_iflow(args: argparse.Namespace) -> None:
     from training.train_iflow import train_iflow
 
@@ -418,6 +459,24 @@ def build_parser() -> argparse.ArgumentParser:
     peg.add_argument("--out", default=None, help="figure and checkpoints (default: the JSON path without .json)")
     add_runner_arguments(peg, episodes=100)
     peg.set_defaults(run=cmd_eval_peg)
+
+    pour = experiments.add_parser("pour", help="SE(3) pouring: stable fields against Euler angles (thesis Fig. 3.11)")
+    pour.add_argument("--models", default="all", help="se3-bounded, se3-coupling, euler or all")
+    pour.add_argument("--starts", default="all", help="close, far, random or all")
+    pour.add_argument("--scenarios", default="all", help="normal, disturbance, moving-target or all")
+    pour.add_argument("--demos", type=positive_int, default=30, help="pouring demonstrations to fit (default 30)")
+    pour.add_argument(
+        "--held-out",
+        type=non_negative_int,
+        default=8,
+        help="more demonstrations, never fitted, for the fit quality (default 8)",
+    )
+    pour.add_argument(
+        "--iterations", type=positive_int, default=3000, help="training iterations per fit (default 3000)"
+    )
+    pour.add_argument("--out", default=None, help="figures and checkpoints (default: the JSON path without .json)")
+    add_runner_arguments(pour, episodes=10)
+    pour.set_defaults(run=cmd_eval_pour)
     return parser
 
 

@@ -69,6 +69,15 @@ class PourDemonstrations:
     def __len__(self) -> int:
         return len(self.poses)
 
+    def subset(self, count: int) -> PourDemonstrations:
+        """The first `count` demonstrations."""
+        if not 1 <= count <= len(self):
+            raise ValueError(f"count must be in 1 ... {len(self)}, got {count}")
+        return PourDemonstrations(
+            self.configurations[:count], self.poses[:count], self.dt, self.goal_pose,
+            self.goal_configuration, self.balls[:count], self.attempts[:count],
+        )  # fmt: skip
+
 
 def minimum_jerk(s: np.ndarray) -> np.ndarray:
     """10 s³ - 15 s⁴ + 6 s⁵ of s clipped to [0, 1]."""

@@ -16,7 +16,11 @@ axis), 4x4 in the world frame.
   elbow-up posture `NOMINAL_POSTURE` by resolved rates through the upright pre-pour pose (the
   pouring pose untilted), each refined by inverse kinematics: the same joints on every call.
 - **Start sets** (`draw_start`), the cup upright within `START_MAX_TILT` so that it holds its
-  balls, the robot `START_CLEARANCE` from the table, the pot, the floor and itself:
+  balls, the robot `START_CLEARANCE` from the table, the pot, the floor and itself, the arm in
+  the goal configuration's status (`arm_status`: the signs of joints 2, 4 and 6, which a
+  robot programmer fixes for a task; from another status the field's motion ended with the
+  elbow or the wrist turned over and the last joint at its limit before the pour) and able to
+  pour from there by resolved rates (`can_pour_from`):
   - `close`: the cup 10-25 cm from the pouring pose's position, heading (the azimuth of its x
     axis) within 45 degrees of the pre-pour pose's;
   - `far`: the cup 45-90 cm from it, any heading;
@@ -41,6 +45,7 @@ from mg_envs.se3_pour import scene
 
 POUR_TILT = math.radians(140.0)
 RIM_HEIGHT = 0.19  # m above the pot's bottom centre (its rim is 8 cm high)
+POUR_LEAD = 0.065  # m: the balls leave along the cup's axis and land this far beyond the rim's centre
 DEFAULT_POT = np.array([*scene.POT_CENTER, scene.TABLE_TOP])
 POUR_AZIMUTH = math.atan2(DEFAULT_POT[1], DEFAULT_POT[0])  # the default pot's, seen from the base
 NOMINAL_POSTURE = np.array([0.0, 0.7, 0.0, -1.4, 0.0, -0.5, 0.0])  # elbow up, flange horizontal
@@ -54,6 +59,8 @@ START_HEADINGS = {"close": math.radians(45.0), "far": math.pi, "demo": math.pi /
 RANDOM_START_HEIGHT = scene.TABLE_TOP + 0.15
 IK_TOLERANCE = 1e-4
 RESOLVED_RATE_STEPS = 600
+REACHABILITY_STEPS = 300
+REACHED = 0.01  # m (and rotation-matrix entries)
 
 
 def upright_frame(azimuth: float) -> np.ndarray:
@@ -81,8 +88,10 @@ def pour_pose(pot: np.ndarray = DEFAULT_POT) -> np.ndarray:
     upright = upright_frame(POUR_AZIMUTH)
     pose = np.eye(4)
     pose[:3, :3] = _axis_rotation(upright[:, 0], POUR_TILT) @ upright
-    rim = np.asarray(pot, dtype=float) + [0.0, 0.0, RIM_HEIGHT]
-    pose[:3, 3] = rim - (scene.CUP_HEIGHT + scene.WALL) * pose[:3, 2]
+    axis = pose[:3, 2]
+    ahead = np.array([axis[0], axis[1], 0.0]) / math.hypot(axis[0], axis[1])  # where the cup's mouth looks
+    rim = np.asarray(pot, dtype=float) + [0.0, 0.0, RIM_HEIGHT] - POUR_LEAD * ahead
+    pose[:3, 3] = rim - (scene.CUP_HEIGHT + scene.WALL) * axis
     return pose
 
 
@@ -91,17 +100,33 @@ def pour_checker(model: mujoco.MjModel, qpos_ids: np.ndarray) -> ClearanceChecke
     return ClearanceChecker(model, qpos_ids, obstacles=("table", "pot_", "floor"), ignored=("ball_",))
 
 
-def resolved_rates(robot: Robot, q: np.ndarray, target: np.ndarray, rest: np.ndarray) -> np.ndarray:
-    """The joints after `RESOLVED_RATE_STEPS` kinematic steps (10 ms) of operational-space
-    control towards the cup pose `target`, with `rest` as the null-space posture."""
+def resolved_rates(
+    robot: Robot, q: np.ndarray, target: np.ndarray, rest: np.ndarray, steps: int = RESOLVED_RATE_STEPS
+) -> np.ndarray | None:
+    """The joints after `steps` kinematic steps (10 ms) of operational-space control towards the
+    cup pose `target`, with `rest` as the null-space posture; None if they left the joint ranges."""
     from mg_policies.arm.osc import OperationalSpaceController, twist_towards
 
     osc = OperationalSpaceController(robot, "se3", rest=rest, tool_offset=scene.cup_offset_from_flange())
     offset = scene.cup_offset_from_flange()
     q = np.asarray(q, dtype=float).copy()
-    for _ in range(RESOLVED_RATE_STEPS):
+    for _ in range(steps):
         q = q + 0.01 * osc.joint_velocity(q, twist_towards(robot.fk(q) @ offset, target, 3.0))
+        if np.any(q < robot.q_lower) or np.any(q > robot.q_upper):
+            return None
     return q
+
+
+def can_pour_from(robot: Robot, q: np.ndarray) -> bool:
+    """Whether resolved rates from q to the pre-pour pose, then to the pouring pose (3 s each,
+    the pre-pour and the goal configuration as the postures) stay within the joint ranges and
+    end within `REACHED` of the pouring pose: kinematically, the arm can pour from q without
+    turning its wrist over (a start on the other wrist branch needs more turn of the last joint
+    than its range has)."""
+    pre_pour_q, goal_q = pour_configurations()
+    q = resolved_rates(robot, q, pre_pour_pose(), pre_pour_q, steps=REACHABILITY_STEPS)
+    q = None if q is None else resolved_rates(robot, q, pour_pose(), goal_q, steps=REACHABILITY_STEPS)
+    return q is not None and np.abs(robot.fk(q) @ scene.cup_offset_from_flange() - pour_pose()).max() < REACHED
 
 
 @functools.cache
@@ -151,9 +176,21 @@ def _draw_cup_pose(rng: np.random.Generator, kind: str, goal: np.ndarray) -> np.
     return pose
 
 
+def arm_status(q: np.ndarray) -> tuple[bool, bool, bool]:
+    """KUKA's configuration status of an arm configuration: the signs of joints 2, 4 and 6
+    (shoulder, elbow and wrist branch). Moving continuously, the arm changes it only through a
+    singularity, where the joint is 0."""
+    return bool(q[1] >= 0), bool(q[3] >= 0), bool(q[5] >= 0)
+
+
 def _start_is_valid(robot: Robot, checker: ClearanceChecker, q: np.ndarray) -> bool:
     pose = robot.fk(q) @ scene.cup_offset_from_flange()
-    return cup_tilt(pose) <= START_MAX_TILT + 1e-6 and checker.is_clear(q, START_CLEARANCE, START_SELF_CLEARANCE)
+    return (
+        cup_tilt(pose) <= START_MAX_TILT + 1e-6
+        and arm_status(q) == arm_status(goal_configuration())
+        and checker.is_clear(q, START_CLEARANCE, START_SELF_CLEARANCE)
+        and can_pour_from(robot, q)
+    )
 
 
 def draw_start(rng: np.random.Generator, kind: str, robot: Robot, checker: ClearanceChecker) -> np.ndarray:

@@ -20,7 +20,10 @@ The env provides `tip_pose()` (the end effector's pose: 3x3 for SE(2), 4x4 for S
 (the pouring task's cup). The goal is the env's `goal_pose` at each query, so a goal that moves
 (the pouring task's moving pot) is followed.
 `actions(envs)` serves many envs with one batched field query (evaluations step their
-episodes in lockstep).
+episodes in lockstep). A bounded stable field on SE(3) is queried through its numpy snapshot
+`FastSE3Field` instead, one pose at a time (equal to the float64 torch field to ~1e-12, and
+~10x faster than torch at the control loop's one pose); the snapshot is taken when the policy
+is made.
 """
 
 from __future__ import annotations
@@ -33,6 +36,10 @@ import torch
 
 from mg_envs.lie.euler import matrix_to_rpy, rpy_to_matrix
 from mg_policies.arm.osc import OperationalSpaceController
+from mg_policies.iflow.charts import SE3Chart
+from mg_policies.iflow.fast_field import FastSE3Field
+from mg_policies.iflow.field import StableVectorField
+from mg_policies.iflow.flows import BoundedFlow
 
 SPACES = ("task", "joint", "euler")
 IK_ITERATIONS = 20  # for the Euler-angle space's position control, from the current joints
@@ -60,6 +67,7 @@ class ArmFieldPolicy:
         self.dtype = next(field.parameters()).dtype
         self.velocity_limits = inner.robot.velocity_limits[: inner.n_arm]
         self.osc = None
+        self.fast = _fast_field(field) if space == "task" else None
         if space == "euler" and inner.goal_pose.shape != (4, 4):
             raise ValueError(f"the Euler-angle space needs an SE(3) goal pose, got shape {inner.goal_pose.shape}")
         if space == "task":
@@ -91,7 +99,11 @@ class ArmFieldPolicy:
         poses = np.stack([inner.tip_pose() for inner in inners])
         if self.space == "euler":
             return self._euler_actions(inners, qs, poses, goals)
-        twists = self._velocities(poses, goals)
+        if self.fast is not None:
+            goals = np.broadcast_to(goals, poses.shape)
+            twists = np.stack([self.fast.velocity(pose, g) for pose, g in zip(poses, goals)])
+        else:
+            twists = self._velocities(poses, goals)
         return np.stack([self._normalised(self.osc.joint_velocity(q, v)) for q, v in zip(qs, twists)])
 
     def _euler_actions(self, inners, qs: np.ndarray, poses: np.ndarray, goals: np.ndarray) -> np.ndarray:
@@ -117,6 +129,17 @@ class ArmFieldPolicy:
         """The action for the policy's own env now, towards `goal` (default the env's): it reads
         the state (the pose and joints the observation holds) from the env, at full precision."""
         return self.actions([self.env], goal)[0]
+
+
+def _fast_field(field: torch.nn.Module) -> FastSE3Field | None:
+    """The numpy snapshot of a bounded stable field on SE(3), None for other fields."""
+    if (
+        isinstance(field, StableVectorField)
+        and isinstance(field.chart, SE3Chart)
+        and isinstance(field.flow, BoundedFlow)
+    ):
+        return FastSE3Field(field)
+    return None
 
 
 def arm_field_policy(env: gym.Env, seed: int, checkpoint: str | None = None) -> ArmFieldPolicy:

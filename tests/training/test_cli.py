@@ -6,6 +6,7 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
+from mg_policies.iflow import load_checkpoint
 from training.arguments import parse_list, parse_scenes
 from training.cli import main
 
@@ -115,6 +116,10 @@ def test_bench_cep_ablation_counts_successes_per_setting(tmp_path):
         (["eval", "peg", "--data-fractions", "half"], "--data-fractions must be comma-separated numbers in (0, 1]"),
         (["eval", "peg", "--models", "se2-bounded,vae"], "unknown models ['vae']"),
         (["eval", "peg", "--demos", "0"], "eval peg: argument --demos: must be an integer >= 1"),
+        (["eval", "pour", "--models", "se3-bounded,rpy"], "unknown models ['rpy']"),
+        (["eval", "pour", "--starts", "near"], "unknown starts ['near']"),
+        (["eval", "pour", "--scenarios", "windy"], "unknown scenarios ['windy']"),
+        (["eval", "pour", "--episodes", "0"], "eval pour: argument --episodes: must be an integer >= 1"),
         (["bench", "iflow", "--batch", "1,0"], "--batch must be integers >= 1, got '1,0'"),
         (["bench", "iflow", "--charts", "so5"], "unknown charts ['so5']"),
         (["bench", "iflow", "--threads", "0"], "bench iflow: argument --threads: must be an integer >= 1"),
@@ -227,6 +232,28 @@ def test_eval_lasa_2d_rows(tmp_path):
     assert row["seds_velocity_error"] > 0 and row["mse"] > 0 and row["dtw"] > 0
     assert np.load(tmp_path / "lasa2d" / "reproductions" / "Line.npy").shape == (7, 100, 2)  # 7 demos' roll-outs
     assert (tmp_path / "lasa2d" / "reproductions.png").stat().st_size > 10_000
+
+
+def test_eval_pour_rows_figures_and_checkpoints(tmp_path, monkeypatch):
+    monkeypatch.setenv("MG_CACHE_DIR", str(tmp_path / "cache"))
+    path = tmp_path / "pour.json"
+    cells = ["--models", "se3-coupling,euler", "--starts", "close", "--scenarios", "normal,moving-target"]
+    sizes = ["--demos", "2", "--held-out", "1", "--episodes", "1", "--iterations", "5"]
+    main(["eval", "pour", *cells, *sizes, "--json", str(path)])
+    rows = read(path)
+    assert [(r["model"], r["start"], r["scenario"]) for r in rows] == [
+        ("se3-coupling", "close", "normal"), ("se3-coupling", "close", "moving-target"),
+        ("euler", "close", "normal"), ("euler", "close", "moving-target"),
+    ]  # fmt: skip
+    keys = {"model", "start", "scenario", "episodes", "success", "balls_mean", "collide", "train_time_s"}
+    assert all(set(r) == keys and r["episodes"] == 1 and 0 <= r["balls_mean"] <= 4 for r in rows)
+    out = tmp_path / "pour"
+    assert (out / "pour_results.png").stat().st_size > 10_000 and (out / "demonstrations.png").stat().st_size > 10_000
+    _, config = load_checkpoint(out / "checkpoints" / "euler.pt")
+    assert config["space"] == "euler" and len(config["goal"]) == 6
+    quality = json.loads(path.read_text())["meta"]["fit_quality"]
+    assert [q["model"] for q in quality] == ["se3-coupling", "euler"] and all(q["held_out"] == 1 for q in quality)
+    assert all(q["position_error_m"] >= 0 and 0 <= q["final_angle_rad"] <= np.pi for q in quality)
 
 
 def test_eval_peg_rows_figure_and_checkpoints_that_mg_record_replays(tmp_path, monkeypatch, capsys):

@@ -32,8 +32,11 @@ def test_the_goal_configuration_holds_the_cup_at_the_pouring_pose_clear_of_every
     env.set_robot_state(env.goal_configuration)
     np.testing.assert_allclose(env.tip_pose(), env.goal_pose, atol=1e-6)
     assert np.degrees(poses.cup_tilt(env.goal_pose)) == pytest.approx(140.0)
-    rim = env.goal_pose[:3, 3] + (scene.CUP_HEIGHT + scene.WALL) * env.goal_pose[:3, 2]
-    np.testing.assert_allclose(rim, poses.DEFAULT_POT + [0, 0, poses.RIM_HEIGHT], atol=1e-12)  # over the pot
+    axis = env.goal_pose[:3, 2]
+    rim = env.goal_pose[:3, 3] + (scene.CUP_HEIGHT + scene.WALL) * axis
+    lead = (poses.DEFAULT_POT + [0, 0, poses.RIM_HEIGHT] - rim) @ axis  # > 0: the rim set back from the mouth's way
+    assert np.linalg.norm(rim[:2] - poses.DEFAULT_POT[:2]) == pytest.approx(poses.POUR_LEAD) and lead > 0
+    assert rim[2] == pytest.approx(poses.DEFAULT_POT[2] + poses.RIM_HEIGHT)
     assert env.checker.clearances(env.goal_configuration)[0] > 0.05
     assert env.evaluate()["success"]
 
@@ -55,6 +58,7 @@ def test_starts_hold_an_upright_cup_of_four_balls_at_their_distance(start, low, 
         assert np.degrees(poses.cup_tilt(env.tip_pose())) <= 15.0 + 1e-6
         assert info["balls_in_cup"] == 4 and not info["collision"]
         assert env.checker.is_clear(env.q, poses.START_CLEARANCE, poses.START_SELF_CLEARANCE)
+        assert poses.can_pour_from(env.robot, env.q)
     if start == "random":
         assert env.tip_pose()[2, 3] >= poses.RANDOM_START_HEIGHT
 
@@ -118,3 +122,12 @@ def test_bad_arguments_are_rejected():
         SE3PourEnv(start="middle")
     with pytest.raises(TypeError, match="disturbance must be a bool"):
         SE3PourEnv(disturbance="yes")
+
+
+def test_a_start_on_the_other_wrist_branch_cannot_pour():
+    robot = SE3PourEnv().robot
+    q = poses.pour_configurations()[0].copy()
+    flipped = q + [0, 0, 0, 0, -np.pi, 0, np.pi]
+    flipped[5] = -q[5]  # the same flange pose: joint 5 half a turn, joint 6 mirrored, joint 7 half a turn
+    np.testing.assert_allclose(robot.fk(flipped), robot.fk(q), atol=1e-9)
+    assert poses.can_pour_from(robot, q) and not poses.can_pour_from(robot, flipped)

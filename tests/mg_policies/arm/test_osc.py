@@ -116,3 +116,18 @@ def test_the_planar_arm_reaches_an_se2_target_in_mujoco():
     reached = drive_to("planar5", PLANAR_POSTURE, target, "se2", "velocity")
     np.testing.assert_allclose(reached[:3, 3], target[:3, 3], atol=1e-3)
     assert abs(pin.log3(target[:3, :3] @ reached[:3, :3].T)[2]) < 1e-2
+
+
+def test_a_frame_beyond_the_flange_moves_with_the_twist_asked_of_it():
+    robot = load_robot("iiwa14")
+    offset = np.eye(4)
+    offset[:3, 3] = [0.05, -0.02, 0.11]  # e.g. the pouring task's cup
+    osc = OperationalSpaceController(robot, "se3", tool_offset=offset, gains=OSCGains(damping=1e-7, posture_gain=0.0))
+    twist = np.array([0.02, -0.01, 0.03, 0.1, -0.2, 0.05])
+    qdot = osc.joint_velocity(IIWA_POSTURE, twist)
+    dt = 1e-6
+    before, after = robot.fk(IIWA_POSTURE) @ offset, robot.fk(IIWA_POSTURE + dt * qdot) @ offset
+    np.testing.assert_allclose((after[:3, 3] - before[:3, 3]) / dt, twist[:3], atol=1e-5)
+    np.testing.assert_allclose(pin.log3(after[:3, :3] @ before[:3, :3].T) / dt, twist[3:], atol=1e-5)
+    flange = OperationalSpaceController(robot, "se3", gains=OSCGains(damping=1e-7, posture_gain=0.0))
+    assert np.linalg.norm(flange.joint_velocity(IIWA_POSTURE, twist) - qdot) > 1e-3  # not the flange's motion

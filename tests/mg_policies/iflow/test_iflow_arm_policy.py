@@ -82,3 +82,42 @@ def test_a_non_arm_env_or_an_unknown_space_is_refused(env):
         ArmFieldPolicy(field, gym.make("mg/CageReach-v0"))
     with pytest.raises(ValueError, match="space must be one of"):
         ArmFieldPolicy(field, env, space="chart")
+
+
+def pour_env(**kwargs):
+    env = gym.make("mg/SE3Pour-v0", start="close", **kwargs)
+    env.reset(seed=5)
+    return env
+
+
+def test_an_se3_latent_field_brings_the_cup_to_the_pouring_pose_and_follows_a_moving_pot():
+    from mg_policies.iflow import SE3Chart
+
+    env = pour_env(moving_target=True)
+    policy = ArmFieldPolicy(latent_field(SE3Chart(half_extents=(1.5, 1.5, 1.5))).double(), env, space="task")
+    info = run(policy, env, 600)
+    inner = env.unwrapped
+    moved = inner.pot_position()
+    assert np.linalg.norm(moved - inner._pot_motion.origin) > 0.09  # the pot slid within the 6 s
+    assert info["success"] and not info["collision"]
+    np.testing.assert_allclose(inner.tip_pose(), inner.goal_pose, atol=2e-3)
+
+
+def test_an_euler_angle_field_reaches_the_pouring_pose_by_position_control():
+    from mg_envs.lie.euler import matrix_to_rpy
+
+    env = pour_env()
+    chart = EuclideanChart(half_extents=[1.5] * 3 + [2 * np.pi] * 3)
+    policy = ArmFieldPolicy(latent_field(chart).double(), env, space="euler")
+    start = env.unwrapped.tip_pose()
+    info = run(policy, env, 600)
+    assert info["success"] and not info["collision"]
+    goal = env.unwrapped.goal_pose
+    roll_path = matrix_to_rpy(start[:3, :3])[0], matrix_to_rpy(goal[:3, :3])[0]
+    assert abs(roll_path[1] - roll_path[0]) > 1.5  # the cup turned over on the way, by its roll
+
+
+def test_the_euler_angle_space_needs_an_se3_goal(env):
+    chart = EuclideanChart(half_extents=[1.0] * 6)
+    with pytest.raises(ValueError, match="Euler-angle space needs an SE"):
+        ArmFieldPolicy(latent_field(chart).double(), env, space="euler")

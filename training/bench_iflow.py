@@ -2,11 +2,12 @@
 
 A query is one `field.velocity(x, goal)` call without autograd on a batch of points drawn
 uniformly in the chart's first cover (seeded), the field in float32 as the evals fit them.
-Models: `bounded` (the stable field through the bounded flow, 20 Euler steps of a
-time-dependent ψ, as `mg eval peg` and `mg eval lasa-s2` fit it), `coupling` (the stable field
-through an affine coupling INN), `mlp` (the unconstrained field) and, on SE(3),
-`bounded-numpy`: the same bounded field through `FastSE3Field`, one pose per call, float64 (a
-batch is a loop over its poses; on other charts the model is skipped). Every (chart, model,
+Models: `bounded` (the stable field through the bounded flow of a time-dependent ψ: on S² and
+SE(2) with 20 Euler steps as `mg eval lasa-s2` and `mg eval peg` fit it, on SE(3) the field of
+`mg eval pour`, 10 steps on its 1.5 m chart box), `coupling` (the stable field through an affine
+coupling INN), `mlp` (the unconstrained field) and, on SE(3), `bounded-numpy`: the same bounded
+field through `FastSE3Field`, one pose per call, float64, as `ArmFieldPolicy` queries it in
+`mg eval pour` (a batch is a loop over its poses; on other charts the model is skipped). Every (chart, model,
 batch) is timed in `rounds` turns of `calls` calls, the turns of the different settings
 interleaved so that a slow spell of the host hits them all (`median_us` is the median over the
 turns of the mean time per call). Weights are as built (seed 0): the cost does not depend on them.
@@ -25,6 +26,7 @@ from mg_envs.lie import s2, se2, se3
 from mg_policies.iflow import S2Chart, SE2Chart, SE3Chart, StableVectorField
 from mg_policies.iflow.fast_field import FastSE3Field
 from mg_policies.iflow.models import build_field
+from training import eval_pour as pour
 
 CHARTS = ("s2", "se2", "se3")
 MODELS = ("bounded", "bounded-numpy", "coupling", "mlp")
@@ -48,9 +50,9 @@ def build(chart_name: str, model: str):
     """The model's field (`mg_policies.iflow.models`) on the chart, or its `FastSE3Field` loop."""
     if model == "bounded-numpy":
         return _LoopedFastField(build(chart_name, "bounded"))
-    chart = {"s2": S2Chart, "se2": lambda: SE2Chart(half_extents=(1.5, 1.5)), "se3": lambda: SE3Chart(radius=1.0)}[
-        chart_name
-    ]()
+    if chart_name == "se3":  # as `mg eval pour` builds them
+        return build_field(SE3Chart(half_extents=pour.SE3_HALF_EXTENTS), model, steps=pour.BOUNDED_STEPS)
+    chart = {"s2": S2Chart, "se2": lambda: SE2Chart(half_extents=(1.5, 1.5))}[chart_name]()
     return build_field(chart, model)
 
 

@@ -13,11 +13,14 @@ those in the pot at its end. Rows: `{"model", "start", "scenario", "episodes", "
 Fit quality: `held_out` more demonstrations (8 by default, 21 % of the 38) are generated and
 never trained on; each fitted field is integrated kinematically from their starts (`dt` steps
 of the chart's retraction, for the demonstration's duration and 5 s more) and compared with them:
-`position_error_m`, the cup's distance to the demonstration at the same time averaged along it;
-`final_distance_m` and `final_angle_rad`, the reproduction's end against the goal. Rows
-`{"model", "train_time_s", "mse", "held_out", "position_error_m", "final_distance_m",
-"final_angle_rad"}` (the means over the held-out demonstrations) go to the JSON's
-`meta["fit_quality"]`.
+`position_error_m`, the distance from each of the demonstration's cup positions to the nearest
+position of the reproduction, averaged along the demonstration (how far the path strays from
+the demonstrated one, whatever its speed); `timed_error_m`, the distance between the two at the
+same time, averaged likewise (the demonstrations' speeds are drawn at random, 0.25-0.4 m/s,
+which no field can tell from the start); `final_distance_m` and `final_angle_rad`, the
+reproduction's end against the goal. Rows `{"model", "train_time_s", "mse", "held_out",
+"position_error_m", "timed_error_m", "final_distance_m", "final_angle_rad"}` (the means over the
+held-out demonstrations) go to the JSON's `meta["fit_quality"]`.
 
 Models, fitted with the same data, iterations and seed:
 - `se3-bounded`: the stable field on SE(3) through the bounded flow (Eqs. 3.19-3.27, 10
@@ -121,15 +124,18 @@ def fit_quality(model: str, field: StableVectorField, held_out: list[np.ndarray]
     steps = longest - 1 + int(round(EXTRA_SECONDS / dt))
     starts, goal = training_data(model, [p[:1] for p in held_out], goal_pose)
     paths = as_poses(model, reproduce(field, np.concatenate(starts), goal, dt, steps))
-    errors, distances, angles = [], [], []
+    errors, timed, distances, angles = [], [], [], []
     for path, demo in zip(paths, held_out):
-        errors.append(np.linalg.norm(path[: len(demo), :3, 3] - demo[:, :3, 3], axis=1).mean())
+        gaps = np.linalg.norm(demo[:, None, :3, 3] - path[None, :, :3, 3], axis=-1)  # (demo, reproduction)
+        errors.append(gaps.min(axis=1).mean())
+        timed.append(np.linalg.norm(path[: len(demo), :3, 3] - demo[:, :3, 3], axis=1).mean())
         distances.append(np.linalg.norm(path[-1, :3, 3] - goal_pose[:3, 3]))
         cosine = 0.5 * (np.trace(path[-1, :3, :3].T @ goal_pose[:3, :3]) - 1.0)
         angles.append(np.arccos(np.clip(cosine, -1.0, 1.0)))
     return {
         "held_out": len(held_out),
         "position_error_m": float(np.mean(errors)),
+        "timed_error_m": float(np.mean(timed)),
         "final_distance_m": float(np.mean(distances)),
         "final_angle_rad": float(np.mean(angles)),
     }

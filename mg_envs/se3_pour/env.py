@@ -11,6 +11,7 @@ from mg_envs.core.arm_goal_env import ArmGoalEnv
 from mg_envs.robots import load_robot
 from mg_envs.se3_pour import events, poses, scene
 
+TIP_SPEED_LIMITS = (0.5, 1.5)  # m/s and rad/s for a field's twist of the cup (ArmFieldPolicy)
 POSITION_TOLERANCE = 0.02  # m
 ANGLE_TOLERANCE = 0.1  # rad
 CUP_BOUNDS = (np.array([-1.6, -1.6, -1.6]), np.array([1.6, 1.6, 2.0]))  # m: beyond the arm's reach with the cup
@@ -56,8 +57,11 @@ class SE3PourEnv(ArmGoalEnv):
     - `achieved_goal` (12,): the cup's pose, position and rotation as above.
     - `desired_goal` (12,): the pouring pose for the pot where it is now.
     `env.unwrapped.goal_pose` is the pouring pose (4x4) now, `goal_configuration` the arm's
-    joints there for the default pot, `tip_pose()` the cup's pose now and `tip_offset` the cup
-    frame's pose in the flange frame (the arm's end effector).
+    joints there for the default pot, `tip_pose()` the cup's pose now, `tip_offset` the cup
+    frame's pose in the flange frame (the arm's end effector) and `tip_speed_limits` the cup's
+    speed and turn rate (0.5 m/s, 1.5 rad/s) that `ArmFieldPolicy` keeps a field's twist within
+    (the demonstrations move at 0.25-0.4 m/s; far from them a field asked for 2 m/s and 4 rad/s,
+    and the arm swept into the table or itself).
 
     ## Rewards
     `exp(-d / 0.1 - theta)` in (0, 1], d the cup's distance to the pouring pose (m) and theta the
@@ -122,6 +126,7 @@ class SE3PourEnv(ArmGoalEnv):
         self.checker = poses.pour_checker(model, self.qpos_ids)
         self.goal_configuration = poses.goal_configuration()
         self.tip_offset = scene.cup_offset_from_flange()
+        self.tip_speed_limits = TIP_SPEED_LIMITS
         self._ball_geoms = self.geom_mask([model.geom(f"ball_{i}").id for i in range(scene.BALLS)])
         self._pulse_bodies = {name: model.body(name).id for name in events.PULSE_LINKS}
         self._pot_mocap = model.body("pot").mocapid[0]

@@ -19,6 +19,11 @@ The env provides `tip_pose()` (the end effector's pose: 3x3 for SE(2), 4x4 for S
 `mg/SE3Pour-v0` do), and `tip_offset` where the controlled frame is not the robot's end effector
 (the pouring task's cup). The goal is the env's `goal_pose` at each query, so a goal that moves
 (the pouring task's moving pot) is followed.
+An env may bound the end effector's speed (`tip_speed_limits = (m/s, rad/s)`, the pouring task
+does): a twist beyond either bound is scaled down as a whole, so the field's paths stay the
+same, only slower (far from its data a field can ask for metres per second); in Euler-angle
+space the bounds apply to the position's speed and to the angles' rates.
+
 `actions(envs)` serves many envs with one batched field query (evaluations step their
 episodes in lockstep). A bounded stable field on SE(3) is queried through its numpy snapshot
 `FastSE3Field` instead, one pose at a time (equal to the float64 torch field to ~1e-12, and
@@ -68,6 +73,7 @@ class ArmFieldPolicy:
         self.velocity_limits = inner.robot.velocity_limits[: inner.n_arm]
         self.osc = None
         self.fast = _fast_field(field) if space == "task" else None
+        self.speed_limits = getattr(inner, "tip_speed_limits", None)
         if space == "euler" and inner.goal_pose.shape != (4, 4):
             raise ValueError(f"the Euler-angle space needs an SE(3) goal pose, got shape {inner.goal_pose.shape}")
         if space == "task":
@@ -104,6 +110,8 @@ class ArmFieldPolicy:
             twists = np.stack([self.fast.velocity(pose, g) for pose, g in zip(poses, goals)])
         else:
             twists = self._velocities(poses, goals)
+        if self.speed_limits is not None:
+            twists = _within_speed_limits(twists, *self.speed_limits)
         return np.stack([self._normalised(self.osc.joint_velocity(q, v)) for q, v in zip(qs, twists)])
 
     def _euler_actions(self, inners, qs: np.ndarray, poses: np.ndarray, goals: np.ndarray) -> np.ndarray:
@@ -114,6 +122,8 @@ class ArmFieldPolicy:
 
         goals = np.broadcast_to(goals, poses.shape)
         velocities = self._velocities(coordinates(poses), coordinates(goals))
+        if self.speed_limits is not None:  # the position's speed and the angles' rates
+            velocities = _within_speed_limits(velocities, *self.speed_limits)
         actions = []
         for inner, q, pose, velocity in zip(inners, qs, poses, velocities):
             desired = coordinates(pose) + velocity * inner.control_dt
@@ -129,6 +139,14 @@ class ArmFieldPolicy:
         """The action for the policy's own env now, towards `goal` (default the env's): it reads
         the state (the pose and joints the observation holds) from the env, at full precision."""
         return self.actions([self.env], goal)[0]
+
+
+def _within_speed_limits(twists: np.ndarray, linear: float, angular: float) -> np.ndarray:
+    """Twists (..., 6) scaled down where their speed exceeds `linear` (m/s) or their rotation
+    rate `angular` (rad/s)."""
+    speeds = np.linalg.norm(twists[..., :3], axis=-1) / linear
+    rates = np.linalg.norm(twists[..., 3:], axis=-1) / angular
+    return twists / np.maximum(1.0, np.maximum(speeds, rates))[..., None]
 
 
 def _fast_field(field: torch.nn.Module) -> FastSE3Field | None:

@@ -2,6 +2,7 @@
 
 import gymnasium as gym
 import numpy as np
+import pinocchio as pin
 import pytest
 import torch
 
@@ -121,3 +122,21 @@ def test_the_euler_angle_space_needs_an_se3_goal(env):
     chart = EuclideanChart(half_extents=[1.0] * 6)
     with pytest.raises(ValueError, match="Euler-angle space needs an SE"):
         ArmFieldPolicy(latent_field(chart).double(), env, space="euler")
+
+
+def test_the_pouring_cup_keeps_within_its_speed_limits_however_fast_the_field():
+    from mg_policies.iflow import SE3Chart
+
+    env = pour_env()
+    inner = env.unwrapped
+    policy = ArmFieldPolicy(latent_field(SE3Chart(half_extents=(1.5, 1.5, 1.5)), gain=50.0).double(), env)
+    linear, angular = inner.tip_speed_limits
+    shares = []  # of the limits: the larger of speed / linear and turn rate / angular
+    for _ in range(30):
+        before = inner.tip_pose()
+        env.step(policy(None))
+        after = inner.tip_pose()
+        speed = np.linalg.norm(after[:3, 3] - before[:3, 3]) / inner.control_dt
+        rate = np.linalg.norm(pin.log3(after[:3, :3] @ before[:3, :3].T)) / inner.control_dt
+        shares.append(max(speed / linear, rate / angular))
+    assert 0.9 < max(shares) < 1.05  # at a limit, not beyond it

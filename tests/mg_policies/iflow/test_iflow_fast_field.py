@@ -25,7 +25,11 @@ def fitted_like(chart, steps: int, time_dependent: bool, seed: int = 3) -> Stabl
 
 @pytest.mark.parametrize(
     ("chart", "steps", "time_dependent"),
-    [(SE3Chart(radius=1.0), 20, True), (SE3Chart(half_extents=(0.4, 0.5, 0.6)), 10, False)],
+    [
+        (SE3Chart(radius=1.0), 20, True),
+        (SE3Chart(half_extents=(0.4, 0.5, 0.6)), 10, False),
+        (SE3Chart(half_extents=(1.5, 1.5, 1.5)), 10, True),  # the field of `mg eval pour`
+    ],
 )
 def test_velocities_equal_the_torch_fields_at_1000_random_poses(chart, steps, time_dependent):
     field = fitted_like(chart, steps, time_dependent)

@@ -15,9 +15,9 @@ def python_blocks() -> list[str]:
 def test_readme_examples_run_in_order_and_reach_their_goals(tmp_path, monkeypatch):
     """One namespace for all blocks, as a reader pasting them into one session; the CEP
     episode reaches the target without collision, the S² field policy reaches the goal and the
-    peg's field inserts the peg without contact."""
+    peg's field inserts the peg without contact, the pouring field pours all 4 balls."""
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setenv("MG_CACHE_DIR", str(tmp_path / "cache"))  # the peg demonstrations
+    monkeypatch.setenv("MG_CACHE_DIR", str(tmp_path / "cache"))  # the peg and pour demonstrations
     blocks = python_blocks()
     assert len(blocks) >= 4
     namespace: dict = {}
@@ -33,4 +33,6 @@ def test_readme_examples_run_in_order_and_reach_their_goals(tmp_path, monkeypatc
     assert printed[s2_policy] == ["True"]
     peg_episode = next(b for b in blocks if "ArmFieldPolicy(field, env)" in b)
     assert printed[peg_episode] == ["True", "False"]  # success, collision
+    pour_episode = next(b for b in blocks if 'gym.make("mg/SE3Pour-v0"' in b)
+    assert printed[pour_episode] == ["True", "4"]  # success, balls in the pot
     assert (tmp_path / "runs" / "sshape_field.pt").is_file()

@@ -42,19 +42,6 @@ def _mlp(params: list[tuple[np.ndarray, np.ndarray]], x: np.ndarray) -> np.ndarr
     return x
 
 
-def _ball_alpha(x: np.ndarray) -> tuple[float, np.ndarray]:
-    """`charts.quadratic_ball_alpha` at radius π for one vector."""
-    alpha = 1 - float(x @ x) / math.pi**2
-    return max(alpha, 0.0), (-2 * x / math.pi**2 if alpha > 0 else np.zeros_like(x))
-
-
-def _box_alpha(x: np.ndarray) -> tuple[float, np.ndarray]:
-    """`charts.quadratic_box_alpha` with half extents π for one 3-vector."""
-    f0, f1, f2 = np.maximum(1 - (x / math.pi) ** 2, 0.0)
-    slopes = np.where(np.array([f0, f1, f2]) > 0, -2 * x / math.pi**2, 0.0)
-    return f0 * f1 * f2, slopes * np.array([f1 * f2, f0 * f2, f0 * f1])
-
-
 class FastSE3Field:
     """`velocity(x, goal)` of a stable SE(3) field for one pose, in numpy (module docstring)."""
 
@@ -84,18 +71,27 @@ class FastSE3Field:
 
     def _alpha(self, x_hat: np.ndarray) -> tuple[float, np.ndarray]:
         """α = α_pos·α_ori and its gradient (`_RigidChart.alpha_and_grad`), in float arithmetic
-        for the ball (the common case: a third of the numpy version's time)."""
-        if not self.ball:
-            a_pos, g_pos = _box_alpha(x_hat[:3])
-            a_ori, g_ori = _ball_alpha(x_hat[3:])
-            return a_pos * a_ori, np.concatenate([a_ori * g_pos, a_pos * g_ori])
+        (a third of the numpy version's time): α_pos of the position ball, or the product of
+        the box's three factors."""
         r0, r1, r2, w0, w1, w2 = x_hat.tolist()
-        a_pos = 1 - (r0 * r0 + r1 * r1 + r2 * r2) / PI2
         a_ori = 1 - (w0 * w0 + w1 * w1 + w2 * w2) / PI2
-        g_pos = -2 * max(a_ori, 0.0) / PI2 if a_pos > 0 else 0.0  # ∂α/∂ρ = α_ori·(−2ρ/π²)
-        g_ori = -2 * max(a_pos, 0.0) / PI2 if a_ori > 0 else 0.0
-        grad = np.array([g_pos * r0, g_pos * r1, g_pos * r2, g_ori * w0, g_ori * w1, g_ori * w2])
-        return max(a_pos, 0.0) * max(a_ori, 0.0), grad
+        if self.ball:
+            a_pos = 1 - (r0 * r0 + r1 * r1 + r2 * r2) / PI2
+            g = -2 * max(a_ori, 0.0) / PI2 if a_pos > 0 else 0.0  # ∂α/∂ρ = α_ori·(−2ρ/π²)
+            g_pos = (g * r0, g * r1, g * r2)
+            a_pos = max(a_pos, 0.0)
+        else:
+            f0, f1, f2 = (max(1 - r * r / PI2, 0.0) for r in (r0, r1, r2))
+            a_pos = f0 * f1 * f2
+            a = max(a_ori, 0.0)  # ∂α/∂ρᵢ = α_ori·(−2ρᵢ/π²)·Π_{j≠i} fⱼ where fᵢ > 0
+            g_pos = (
+                -2 * r0 / PI2 * f1 * f2 * a if f0 > 0 else 0.0,
+                -2 * r1 / PI2 * f0 * f2 * a if f1 > 0 else 0.0,
+                -2 * r2 / PI2 * f0 * f1 * a if f2 > 0 else 0.0,
+            )
+        g_ori = -2 * a_pos / PI2 if a_ori > 0 else 0.0
+        grad = np.array([*g_pos, g_ori * w0, g_ori * w1, g_ori * w2])
+        return a_pos * max(a_ori, 0.0), grad
 
     def _flow(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """z = f(x̂) and J_f (`BoundedFlow.forward`): per Euler step ψ̃ and J_ψ by one pass

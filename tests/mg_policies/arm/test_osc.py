@@ -131,3 +131,21 @@ def test_a_frame_beyond_the_flange_moves_with_the_twist_asked_of_it():
     np.testing.assert_allclose(pin.log3(after[:3, :3] @ before[:3, :3].T) / dt, twist[3:], atol=1e-5)
     flange = OperationalSpaceController(robot, "se3", gains=OSCGains(damping=1e-7, posture_gain=0.0))
     assert np.linalg.norm(flange.joint_velocity(IIWA_POSTURE, twist) - qdot) > 1e-3  # not the flange's motion
+
+
+def test_the_7dof_arm_tracks_a_constant_twist_in_mujoco():
+    """Open loop: a constant world twist, resolved at every 4 ms step, moves the flange by v·t
+    and turns it by Exp(ω·t) in the simulation."""
+    robot = load_robot("iiwa14")
+    env = JointStateTask(robot, arm_scene(robot).compile(), IIWA_POSTURE, control="velocity", control_dt=0.004)
+    env.reset(seed=0)
+    osc = OperationalSpaceController(robot, "se3", rest=IIWA_POSTURE)
+    twist = np.array([0.08, -0.05, 0.04, 0.0, 0.3, -0.2])
+    start, seconds = robot.fk(env.q), 0.8
+    for _ in range(int(round(seconds / env.control_dt))):
+        _, _, terminated, _, info = env.step(osc.joint_velocity(env.q, twist) / robot.velocity_limits)
+        assert not terminated, info
+    moved = robot.fk(env.q)
+    np.testing.assert_allclose(moved[:3, 3] - start[:3, 3], seconds * twist[:3], atol=2e-3)
+    turned = pin.log3(moved[:3, :3] @ start[:3, :3].T)
+    np.testing.assert_allclose(turned, seconds * twist[3:], atol=1e-2)

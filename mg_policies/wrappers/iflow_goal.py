@@ -5,8 +5,8 @@ u = action · `max_offset` (rad) in the tangent coordinates of the env's goal g 
 `mg_envs.lie.s2.tangent_basis`), and the offset goal is g' = Exp_g(E(g)·u) (`s2.exp_coords`);
 the field runs as the controller through `FieldPolicy`.
 
-On an arm task whose field lives on the end effector's pose (`mg/SE2Peg-v0`; the thesis's
-LogMap origin, Sec. 3.4.3) the action is a tangent vector at the goal pose, Box [-1, 1]^d with
+On an arm task whose field lives on the end effector's pose (`mg/SE2Peg-v0`, `mg/SE3Pour-v0`;
+the thesis's LogMap origin, Sec. 3.4.3) the action is a tangent vector at the goal pose, Box [-1, 1]^d with
 d the group's dimension (3 for SE(2), 6 for SE(3)): translation parts times `max_offset`
 (metres), rotation parts times `max_angle` (rad), u, and the offset goal is g' = g·Exp(u), the
 offset expressed in the goal's frame (`mg_envs.lie.se2` / `se3`); the field runs through
@@ -85,7 +85,10 @@ class IFlowGoal(MacroStepWrapper):
         if self.on_arm:
             self.policy = arm_field_policy(env, 0, checkpoint)
             if self.policy.space != "task":
-                raise ValueError("IFlowGoal moves a goal pose: it needs a field on the end effector's pose, not joints")
+                raise ValueError(
+                    "IFlowGoal moves a goal pose: it needs a field on the end effector's pose (space 'task'), "
+                    f"not {self.policy.space!r}"
+                )
             self.group, translation_dim = POSE_GROUPS[tuple(env.unwrapped.goal_pose.shape)]
             dim = self.policy.field.chart.dim
             self.scale = np.r_[[max_offset] * translation_dim, [max_angle] * (dim - translation_dim)]

@@ -1,4 +1,5 @@
-"""`IFlowGoal` on the peg task: the agent's action offsets the goal pose of a field on SE(2)."""
+"""`IFlowGoal` on the arm tasks: the agent's action offsets the goal pose of a field on SE(2)
+(the peg) or SE(3) (the pour)."""
 
 import warnings
 
@@ -97,7 +98,25 @@ def test_an_arm_env_needs_a_task_space_checkpoint(tmp_path):
         IFlowGoal(gym.make(ENV_ID))
     robot = gym.make(ENV_ID).unwrapped.robot
     joints = latent_checkpoint(tmp_path / "q.pt", EuclideanChart(half_extents=(robot.q_upper - robot.q_lower)), "joint")
-    with pytest.raises(ValueError, match="not joints"):
+    with pytest.raises(ValueError, match="not 'joint'"):
         IFlowGoal(gym.make(ENV_ID), checkpoint=joints)
     with pytest.raises(ValueError, match="0 < max_angle < pi"):
         IFlowGoal(gym.make(ENV_ID), checkpoint=joints, max_angle=4.0)
+
+
+def test_on_the_pour_an_offset_action_moves_the_cups_goal_in_se3(tmp_path):
+    from mg_envs.lie import se3
+    from mg_policies.iflow import SE3Chart
+
+    checkpoint = latent_checkpoint(tmp_path / "pour.pt", SE3Chart(half_extents=(1.5, 1.5, 1.5)))
+    env = IFlowGoal(gym.make("mg/SE3Pour-v0", start="close"), checkpoint=checkpoint, inner_steps=50, max_offset=0.1)
+    assert env.action_space.shape == (6,) and env.scale.tolist() == [0.1] * 3 + [0.5] * 3
+    env.reset(seed=1)
+    action = np.array([0.0, 0.5, -1.0, -0.4, 0.0, 0.0], dtype=np.float32)  # back along the cup's axis, less tilted
+    for _ in range(8):
+        _, _, terminated, _, info = env.step(action)
+        assert not terminated, info
+    u = torch.tensor([0.0, 0.05, -0.1, -0.2, 0.0, 0.0], dtype=torch.float64)
+    expected = env.unwrapped.goal_pose @ se3.exp(u).numpy()
+    np.testing.assert_allclose(info["offset_goal"], expected, atol=1e-12)
+    np.testing.assert_allclose(env.unwrapped.tip_pose(), expected, atol=2e-3)  # the cup settled there

@@ -45,7 +45,7 @@ from mg_envs.se3_pour import scene
 
 POUR_TILT = math.radians(140.0)
 RIM_HEIGHT = 0.19  # m above the pot's bottom centre (its rim is 8 cm high)
-POUR_LEAD = 0.065  # m: the balls leave along the cup's axis and land this far beyond the rim's centre
+POUR_LEAD = 0.085  # m: the balls leave along the cup's axis and land this far beyond the rim's centre
 DEFAULT_POT = np.array([*scene.POT_CENTER, scene.TABLE_TOP])
 POUR_AZIMUTH = math.atan2(DEFAULT_POT[1], DEFAULT_POT[0])  # the default pot's, seen from the base
 NOMINAL_POSTURE = np.array([0.0, 0.7, 0.0, -1.4, 0.0, -0.5, 0.0])  # elbow up, flange horizontal

@@ -12,10 +12,10 @@ Geometry, metres, in the world (= arm base) frame:
   (held on the flange's axis, an upright cup over the table put the wrist into the table). Its
   geoms are link 7's own, so they never touch link 6 (as a separate body the cup struck link 6
   when tilted); its frame is the site `cup` at the centre of its base, z along its axis;
-- the balls: 4 free spheres of radius 12 mm and 10 g (`ball_<i>`), sliding friction 0.5, with
-  joint armature `BALL_ARMATURE`: without it these light balls gained energy in contact and
-  jumped out of even a static cup within 0.3 s (frictionless ones too); with friction 1 they
-  stuck to the wall of a cup tilted to 115 degrees;
+- the balls: 4 free spheres of radius 12 mm and 10 g (`ball_<i>`), sliding friction 0.5, their
+  centres of mass set at their centres: MjSpec gives an explicit inertial without `ipos` the
+  body's initial position as its centre of mass, and balls whose mass sat 1-4 m below them
+  jumped out of a still cup (a joint armature had hidden it);
 - the table: a box whose top is `TABLE_TOP` high, in front of the arm;
 - the pot: on the table at `POT_CENTER`, inner radius 10 cm, walls 8 cm tall (16 staves), its
   base 2 cm thick sunk into the table (a ball falling onto a 4 mm base sank into it and stuck
@@ -41,7 +41,6 @@ CUP_RADIUS, CUP_HEIGHT, WALL = 0.04, 0.10, 0.004
 CUP_OFFSET = 0.07  # m from the flange to the cup's axis
 FLANGE_Z = 0.045  # the flange site's z in link 7 (assets/iiwa14.xml)
 BALLS, BALL_RADIUS, BALL_MASS = 4, 0.012, 0.01
-BALL_ARMATURE = 1e-3
 BALL_FRICTION = (0.5, 0.005, 0.0001)  # sliding, torsional, rolling: a smooth ball
 TABLE_TOP = 0.40
 TABLE_CENTER, TABLE_HALF = (0.65, 0.0), (0.35, 0.6)
@@ -131,8 +130,8 @@ def pour_scene(robot: Robot) -> mujoco.MjSpec:
     for i in range(BALLS):
         ball = world.add_body(name=f"ball_{i}", pos=[0.0, 0.0, -1.0 - i])  # placed by place_balls_in_cup
         ball.add_freejoint(name=f"ball_{i}")
-        ball.joints[0].armature = BALL_ARMATURE
         ball.mass, ball.explicitinertial = BALL_MASS, True
+        ball.ipos = [0.0, 0.0, 0.0]  # the centre of mass at the sphere's centre (unset, it took the body's pos)
         ball.inertia = [0.4 * BALL_MASS * BALL_RADIUS**2] * 3  # a solid sphere
         ball.add_geom(
             name=f"ball_{i}", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[BALL_RADIUS, 0, 0],

@@ -67,3 +67,10 @@ def test_balls_dropped_over_the_pot_stay_in_it(task):
     np.testing.assert_allclose(
         heights, scene.TABLE_TOP + scene.WALL + scene.BALL_RADIUS, atol=2e-3
     )  # at rest on its base
+
+
+def test_every_balls_centre_of_mass_is_its_spheres_centre(task):
+    for i in range(scene.BALLS):
+        body = task.model.body(f"ball_{i}")
+        np.testing.assert_array_equal(task.model.body_ipos[body.id], 0.0)
+        np.testing.assert_allclose(task.data.xipos[body.id], task.data.geom_xpos[task.model.geom(f"ball_{i}").id])

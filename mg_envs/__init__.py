@@ -34,3 +34,10 @@ register(
     max_episode_steps=1500,  # 15 s at 100 Hz
     kwargs={"start": "random", "disturbance": False, "moving_target": False},
 )
+
+register(
+    id="mg/PuckHit-v0",
+    entry_point="mg_envs.puck_hit:PuckHitEnv",
+    max_episode_steps=3000,  # 12 s at 250 Hz: 300 agent steps of 10 env steps (thesis Sec. 4.5.3)
+    kwargs={"reward": "r1"},
+)

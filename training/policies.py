@@ -21,6 +21,7 @@ ENV_POLICIES: dict[str, dict[str, str]] = {
     "mg/S2VectorField-v0": {"field": "mg_policies.iflow.policy:field_policy"},
     "mg/SE2Peg-v0": {"field": "mg_policies.iflow.arm_policy:arm_field_policy"},
     "mg/SE3Pour-v0": {"field": "mg_policies.iflow.arm_policy:arm_field_policy"},
+    "mg/PuckHit-v0": {"strike": "mg_policies.arm.strike:puck_strike_policy"},
 }
 
 

@@ -1,6 +1,7 @@
 """Wrappers whose action space is a structured policy's parameters."""
 
 from mg_policies.wrappers.cep_action import CEPAction
+from mg_policies.wrappers.direct_osc import DirectOSC
 from mg_policies.wrappers.iflow_goal import IFlowGoal
 
-__all__ = ["CEPAction", "IFlowGoal"]
+__all__ = ["CEPAction", "DirectOSC", "IFlowGoal"]

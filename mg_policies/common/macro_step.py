@@ -5,9 +5,11 @@ the env for `inner_steps` env steps.
 A subclass gives its normalised action space and fills three hooks: `condition(action)` (take
 the agent's action, clipped into the space, once per agent step), `inner_action(obs)` (the
 structured policy's env action) and optionally `on_reset(seed)` and `step_info(info)`. The
-rewards of the inner steps are summed (so the reward is no longer `compute_reward` of one env
-step: use it for on-policy RL, not HER); the agent step ends early when an inner step ends the
-episode.
+agent step ends early when an inner step ends the episode. Its reward is the env's reward at
+its last inner step: for a goal-conditioned env, `compute_reward` of the goals the agent step
+ends at with that step's info, which the wrapper forwards as its own `compute_reward`, so the
+wrapped env stays goal-conditioned (HER relabels its transitions; SB3's checker passes).
+Summing the inner rewards, as an action repeat does, would make neither hold.
 
 The wrapper's constructor keywords are its spec (gymnasium's `RecordConstructorArgs`): they must
 be JSON data, with no callables, tensors or dtypes, so that `env.spec` serialises
@@ -72,10 +74,13 @@ class MacroStepWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
             raise RuntimeError("call reset() before step()")
         action = validated_action(action, self.action_space.shape)
         self.condition(np.clip(action, self.action_space.low, self.action_space.high))
-        total, terminated, truncated, info = 0.0, False, False, {}
         for _ in range(self.inner_steps):
             self._obs, reward, terminated, truncated, info = self.env.step(self.inner_action(self._obs))
-            total += float(reward)
             if terminated or truncated:
                 break
-        return self._obs, total, terminated, truncated, self.step_info(info)
+        return self._obs, float(reward), terminated, truncated, self.step_info(info)
+
+    def compute_reward(self, achieved_goal, desired_goal, info):
+        """The wrapped goal-conditioned env's `compute_reward` (an agent step's reward is its last
+        inner step's)."""
+        return self.env.unwrapped.compute_reward(achieved_goal, desired_goal, info)

@@ -2,18 +2,20 @@
 structured-policy wrappers: JSON data that `gymnasium.make(env.spec)` rebuilds."""
 
 import json
+import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import mg_envs  # noqa: F401  (registers the ids)
 from mg_policies.common.macro_step import MacroStepWrapper
-from mg_policies.wrappers import CEPAction, IFlowGoal
+from mg_policies.wrappers import CEPAction, DirectOSC, IFlowGoal
 
 
 class Counter(gym.Env):
-    """Reward 1 per step; the episode ends at step `end`."""
+    """Reward t at step t; the episode ends at step `end`."""
 
     observation_space = gym.spaces.Box(0.0, np.inf, (1,))
     action_space = gym.spaces.Box(-1.0, 1.0, (1,))
@@ -28,7 +30,7 @@ class Counter(gym.Env):
 
     def step(self, action):
         self.t += 1
-        return np.full(1, self.t, np.float32), 1.0, self.t >= self.end, False, {"action": float(action[0])}
+        return np.full(1, self.t, np.float32), float(self.t), self.t >= self.end, False, {"action": float(action[0])}
 
 
 class Scale(MacroStepWrapper):
@@ -46,14 +48,14 @@ class Scale(MacroStepWrapper):
         return self.inner
 
 
-def test_an_agent_step_runs_inner_steps_sums_rewards_and_stops_at_the_end():
+def test_an_agent_step_runs_inner_steps_keeps_the_last_reward_and_stops_at_the_end():
     env = Scale(Counter(end=7), inner_steps=3)
     env.reset(seed=0)
     obs, reward, terminated, _, info = env.step(np.array([2.0], np.float32))  # clipped to 1
-    assert (obs[0], reward, terminated, info["action"]) == (3.0, 3.0, False, 0.5)
+    assert (obs[0], reward, terminated, info["action"]) == (3.0, 3.0, False, 0.5)  # step 3's, not 1 + 2 + 3
     env.step(np.array([-0.4], np.float32))
     obs, reward, terminated, _, _ = env.step(np.zeros(1, np.float32))
-    assert (obs[0], reward, terminated) == (7.0, 1.0, True)  # the episode ended after one inner step
+    assert (obs[0], reward, terminated) == (7.0, 7.0, True)  # the episode ended after one inner step
     np.testing.assert_array_equal(np.concatenate(env.conditioned), np.array([1.0, -0.4, 0.0], np.float32))
 
 
@@ -89,3 +91,24 @@ def test_wrapper_specs_are_json_and_rebuild_the_same_wrapper(make, kwargs):
     action = np.full(wrapped.action_space.shape, 0.3, np.float32)
     for key in first:
         np.testing.assert_array_equal(wrapped.step(action)[0][key], rebuilt.step(action)[0][key])
+
+
+WRAPPERS = {
+    "CEPAction": lambda: CEPAction(gym.make("mg/CageReach-v0", scene="one_obstacle"), inner_steps=4, particles=20),
+    "IFlowGoal": lambda: IFlowGoal(gym.make("mg/S2VectorField-v0", shape="Sshape"), inner_steps=5, max_offset=0.2),
+    "DirectOSC": lambda: DirectOSC(gym.make("mg/PuckHit-v0"), inner_steps=5),
+}
+
+
+@pytest.mark.parametrize("name", list(WRAPPERS))
+def test_sb3s_checker_passes_on_the_wrappers_of_goal_envs_and_their_reward_is_compute_rewards(name):
+    """SB3 takes a wrapper of a GoalEnv for a GoalEnv: an agent step's reward must be
+    `compute_reward` of the goals it ends at (its last inner step's)."""
+    env = WRAPPERS[name]()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", message=".*different from the unwrapped version")
+        sb3_check_env(env, warn=True)
+    obs, _ = env.reset(seed=0)
+    obs, reward, _, _, info = env.step(np.full(env.action_space.shape, 0.5, np.float32))
+    assert reward == pytest.approx(float(env.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)))

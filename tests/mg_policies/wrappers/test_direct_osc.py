@@ -6,6 +6,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gymnasium_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import mg_envs  # noqa: F401
 from mg_policies.wrappers import DirectOSC
@@ -39,7 +40,7 @@ def test_the_neutral_action_holds_the_tip_still():
     np.testing.assert_allclose(env.unwrapped.tip_pose()[:3, 3], start, atol=2e-3)
 
 
-def test_gymnasiums_checker_passes_and_the_spec_rebuilds_the_wrapper():
+def test_the_checkers_pass_and_the_spec_rebuilds_the_wrapper():
     env = make(inner_steps=5, max_speed=0.8)
     assert env.action_space == gym.spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
     rebuilt = gym.make(env.spec)
@@ -47,7 +48,8 @@ def test_gymnasiums_checker_passes_and_the_spec_rebuilds_the_wrapper():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         warnings.filterwarnings("ignore", message=".*different from the unwrapped version")
-        gymnasium_check_env(env, skip_render_check=True)  # SB3's needs compute_reward on the wrapper: issue 12
+        gymnasium_check_env(env, skip_render_check=True)
+        sb3_check_env(env, warn=True)
 
 
 def test_bad_uses_are_rejected():

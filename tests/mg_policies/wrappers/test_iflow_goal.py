@@ -34,13 +34,11 @@ def test_the_neutral_action_reproduces_the_plain_field_policy_exactly():
     obs_p, _ = plain.reset(seed=4)
     for _ in range(30):
         obs_w, reward_w, *_ = wrapped.step(np.zeros(2, dtype=np.float32))
-        total = 0.0
         for _ in range(10):
             obs_p, reward_p, *_ = plain.step(policy(obs_p))
-            total += reward_p
         for key in obs_p:
             np.testing.assert_array_equal(obs_w[key], obs_p[key])
-        assert reward_w == total
+        assert reward_w == reward_p  # the agent step's reward: its last inner step's
 
 
 @pytest.mark.parametrize("action", [[1.0, 0.0], [-0.6, 0.8], [0.3, -0.5]])
@@ -58,7 +56,7 @@ def test_an_offset_action_moves_the_attractor(action):
     # the point settles at the offset goal, not at the true goal; the reward is the true goal's
     assert geodesic_distance(obs["observation"], info["offset_goal"]) < 1e-3
     assert geodesic_distance(obs["observation"], goal) == pytest.approx(np.linalg.norm(u), abs=1e-3)
-    assert reward == pytest.approx(-50 * np.linalg.norm(u), rel=1e-3)
+    assert reward == pytest.approx(-np.linalg.norm(u), rel=1e-3)  # the last inner step's, towards the true goal
     np.testing.assert_array_equal(obs["desired_goal"], goal)
 
 

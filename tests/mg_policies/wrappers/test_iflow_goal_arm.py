@@ -70,12 +70,10 @@ def test_the_neutral_action_reproduces_the_plain_field_policy_exactly(checkpoint
         start_before_the_hole(env)
     for _ in range(10):
         obs_w, reward_w, *_ = wrapped.step(np.zeros(3, dtype=np.float32))
-        total = 0.0
         for _ in range(10):
             obs_p, reward_p, *_ = plain.step(policy(None))
-            total += reward_p
         np.testing.assert_array_equal(obs_w["observation"], obs_p["observation"])
-        assert reward_w == total
+        assert reward_w == reward_p  # the agent step's reward: its last inner step's
 
 
 def test_an_offset_action_moves_the_goal_pose_in_the_goal_frame(checkpoint):

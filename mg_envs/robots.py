@@ -195,12 +195,18 @@ class Robot:
         # that frame only (the same product as framesForwardKinematics gives it, in 60 % of the time)
         return pin.updateFramePlacement(self.pin_model, self.pin_data, frame_id).homogeneous.copy()
 
-    def frame_jacobian(self, q: np.ndarray, frame: str | None = None) -> np.ndarray:
-        """6 x nv Jacobian of `frame` (default: the end effector), rows (linear; angular)."""
+    def frame_jacobian(self, q: np.ndarray, frame: str | None = None, point: np.ndarray | None = None) -> np.ndarray:
+        """6 x nv Jacobian of `frame` (default: the end effector), rows (linear; angular). With
+        `point` (its coordinates in the frame, e.g. a tool's tip) the linear rows are that point's
+        velocity instead of the frame origin's: J_v − [r]× J_ω, r the point's offset in world axes."""
         frame_id = self._ee_frame_id if frame is None else self.frame_id(frame)
-        return pin.computeFrameJacobian(
+        jacobian = pin.computeFrameJacobian(
             self.pin_model, self.pin_data, np.asarray(q, dtype=float), frame_id, pin.LOCAL_WORLD_ALIGNED
         )
+        if point is not None:
+            lever = self.fk(q, frame)[:3, :3] @ np.asarray(point, dtype=float)
+            jacobian[:3] -= np.cross(lever, jacobian[3:], axis=0)  # column by column
+        return jacobian
 
     def inverse_kinematics(
         self, target: np.ndarray, q_init: np.ndarray, position_only: bool = False, iterations: int = 200

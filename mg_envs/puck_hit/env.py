@@ -158,10 +158,7 @@ class PuckHitEnv(ArmEnv, GoalEnv):
 
     def tip_velocity(self) -> np.ndarray:
         """The mallet tip's linear velocity (world axes)."""
-        jacobian = self.robot.frame_jacobian(self.q)
-        lever = self.robot.fk(self.q)[:3, :3] @ self.tip_offset[:3, 3]
-        twist = jacobian @ self.qdot
-        return twist[:3] + np.cross(twist[3:], lever)
+        return self.robot.frame_jacobian(self.q, point=self.tip_offset[:3, 3])[:3] @ self.qdot
 
     def puck_position(self) -> np.ndarray:
         return self.data.qpos[self._puck_qpos][:3].copy()
@@ -183,9 +180,14 @@ class PuckHitEnv(ArmEnv, GoalEnv):
         target = [rng.uniform(*TARGET_REGION[0]), rng.uniform(*TARGET_REGION[1]), scene.TABLE_TOP]
         self.data.mocap_pos[self._target_mocap] = target
 
+    def _goals(self, tip: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(the puck's position clipped into its bounds, achieved goal, desired goal) for the tip at `tip`."""
+        puck = np.clip(self.puck_position(), *PUCK_BOUNDS)
+        return puck, np.concatenate([puck, tip - puck]), np.concatenate([self.target_position(), np.zeros(3)])
+
     def _get_obs(self) -> dict[str, np.ndarray]:
         tip = self.tip_pose()[:3, 3]
-        puck = np.clip(self.puck_position(), *PUCK_BOUNDS)
+        puck, achieved, desired = self._goals(tip)
         observation = np.concatenate(
             [
                 tip,
@@ -196,11 +198,7 @@ class PuckHitEnv(ArmEnv, GoalEnv):
                 self.target_position(),
             ]
         )
-        return {
-            "observation": observation,
-            "achieved_goal": np.concatenate([puck, tip - puck]),
-            "desired_goal": np.concatenate([self.target_position(), np.zeros(3)]),
-        }
+        return {"observation": observation, "achieved_goal": achieved, "desired_goal": desired}
 
     # --- rewards and outcomes --------------------------------------------------------------
     def compute_reward(self, achieved_goal, desired_goal, info):
@@ -219,18 +217,18 @@ class PuckHitEnv(ArmEnv, GoalEnv):
     def compute_truncated(self, achieved_goal, desired_goal, info):
         return False
 
-    def _distances(self) -> dict[str, float]:
+    def _distances(self, tip: np.ndarray) -> dict[str, float]:
         puck = self.puck_position()
         return {
-            "tip_puck_distance": float(np.linalg.norm(self.tip_pose()[:3, 3] - puck)),
+            "tip_puck_distance": float(np.linalg.norm(tip - puck)),
             "puck_target_distance": float(np.linalg.norm(puck - self.target_position())),
         }
 
     def _get_reward(self, action: np.ndarray) -> tuple[float, dict[str, float]]:
-        distances = self._distances()
-        goals = self._get_obs()
+        tip = self.tip_pose()[:3, 3]  # once: the observation's velocities are not needed here
+        _, achieved, desired = self._goals(tip)
         info = {"table_contact": self.robot_touches(self._table_mask)}
-        return float(self.compute_reward(goals["achieved_goal"], goals["desired_goal"], info)), distances
+        return float(self.compute_reward(achieved, desired, info)), self._distances(tip)
 
     def evaluate(self) -> dict[str, Any]:
         touching = self.robot_touches(self._table_mask)
@@ -249,4 +247,4 @@ class PuckHitEnv(ArmEnv, GoalEnv):
         return self.compute_terminated(None, None, info)
 
     def _reset_info(self) -> dict[str, Any]:
-        return {**self._distances(), **self.evaluate(), "diverged": False}
+        return {**self._distances(self.tip_pose()[:3, 3]), **self.evaluate(), "diverged": False}

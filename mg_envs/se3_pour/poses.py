@@ -107,8 +107,8 @@ def resolved_rates(
     cup pose `target`, with `rest` as the null-space posture; None if they left the joint ranges."""
     from mg_policies.arm.osc import OperationalSpaceController, twist_towards
 
-    osc = OperationalSpaceController(robot, "se3", rest=rest, tool_offset=scene.cup_offset_from_flange())
     offset = scene.cup_offset_from_flange()
+    osc = OperationalSpaceController(robot, "se3", rest=rest, tool_offset=offset)
     q = np.asarray(q, dtype=float).copy()
     for _ in range(steps):
         q = q + 0.01 * osc.joint_velocity(q, twist_towards(robot.fk(q) @ offset, target, 3.0))

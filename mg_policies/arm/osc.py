@@ -9,9 +9,9 @@ angular), world axes) that the task controls: all six for SE(3), (x, y, yaw) for
 SE(2), the linear three for a position task; λ damps the inverse near singularities (damped
 least squares); the second term pulls towards a rest posture inside the task's null space, where
 it does not disturb v (exactly so as λ -> 0). The controlled frame may sit at a fixed offset from
-the end effector (`tool_offset`, e.g. the pouring task's cup 10 cm beyond the flange): its
-Jacobian is the end effector's with the linear rows shifted by the lever arm r (world axes),
-J_v' = J_v - [r]× J_ω. qdot* is then scaled as a whole into the robot's
+the end effector (`tool_offset`, e.g. the pouring task's cup beyond the flange): its Jacobian
+is the end effector's with the linear rows shifted by the lever arm r (world axes),
+J_v' = J_v - [r]× J_ω (`Robot.frame_jacobian`'s `point`). qdot* is then scaled as a whole into the robot's
 velocity limits, so the end effector keeps the twist's direction when it saturates.
 `joint_acceleration` gives a* = k_v (qdot* - qdot) for acceleration-controlled envs.
 
@@ -72,9 +72,9 @@ class OperationalSpaceController:
         if task not in TASK_ROWS:
             raise ValueError(f"task must be one of {tuple(TASK_ROWS)}, got {task!r}")
         self.robot, self.task, self.frame = robot, task, frame
-        self.lever = None if tool_offset is None else np.asarray(tool_offset, dtype=float)[:3, 3].copy()
-        if self.lever is not None and not np.any(self.lever):
-            self.lever = None
+        self.tool_point = None if tool_offset is None else np.asarray(tool_offset, dtype=float)[:3, 3].copy()
+        if self.tool_point is not None and not np.any(self.tool_point):
+            self.tool_point = None
         self.rows = list(TASK_ROWS[task])
         self.n_arm = len(robot.arm_joint_names)
         self.gains = gains or OSCGains()
@@ -84,12 +84,7 @@ class OperationalSpaceController:
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """The task rows of the end-effector Jacobian over the arm joints, (len(rows), n_arm)."""
-        jacobian = self.robot.frame_jacobian(q, self.frame)[:, : self.n_arm]
-        if self.lever is not None:
-            lever = self.robot.fk(q, self.frame)[:3, :3] @ self.lever  # r in world axes
-            jacobian = jacobian.copy()
-            jacobian[:3] -= np.cross(lever, jacobian[3:], axis=0)  # J_v - [r]x J_w, column by column
-        return jacobian[self.rows]
+        return self.robot.frame_jacobian(q, self.frame, point=self.tool_point)[self.rows, : self.n_arm]
 
     def joint_velocity(self, q: np.ndarray, twist: np.ndarray) -> np.ndarray:
         """qdot* (module docstring) for the desired twist, within the velocity limits."""

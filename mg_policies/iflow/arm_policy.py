@@ -74,6 +74,8 @@ class ArmFieldPolicy:
         self.osc = None
         self.fast = _fast_field(field) if space == "task" else None
         self.speed_limits = getattr(inner, "tip_speed_limits", None)
+        tip_offset = getattr(inner, "tip_offset", None)
+        self.flange_from_tip = None if tip_offset is None else np.linalg.inv(tip_offset)  # for the IK targets
         if space == "euler" and inner.goal_pose.shape != (4, 4):
             raise ValueError(f"the Euler-angle space needs an SE(3) goal pose, got shape {inner.goal_pose.shape}")
         if space == "task":
@@ -120,17 +122,16 @@ class ArmFieldPolicy:
         def coordinates(pose: np.ndarray) -> np.ndarray:
             return np.concatenate([pose[..., :3, 3], matrix_to_rpy(pose[..., :3, :3])], -1)
 
-        goals = np.broadcast_to(goals, poses.shape)
-        velocities = self._velocities(coordinates(poses), coordinates(goals))
+        points = coordinates(poses)
+        velocities = self._velocities(points, coordinates(np.broadcast_to(goals, poses.shape)))
         if self.speed_limits is not None:  # the position's speed and the angles' rates
             velocities = _within_speed_limits(velocities, *self.speed_limits)
         actions = []
-        for inner, q, pose, velocity in zip(inners, qs, poses, velocities):
-            desired = coordinates(pose) + velocity * inner.control_dt
+        for inner, q, point, velocity in zip(inners, qs, points, velocities):
+            desired = point + velocity * inner.control_dt
             target = np.eye(4)
             target[:3, :3], target[:3, 3] = rpy_to_matrix(desired[3:]), desired[:3]
-            offset = getattr(inner, "tip_offset", None)
-            flange = target if offset is None else target @ np.linalg.inv(offset)
+            flange = target if self.flange_from_tip is None else target @ self.flange_from_tip
             q_desired, _ = inner.robot.inverse_kinematics(flange, q, iterations=IK_ITERATIONS)
             actions.append(self._normalised((q_desired - q) / inner.control_dt))
         return np.stack(actions)

@@ -33,7 +33,11 @@ class DirectOSC(MacroStepWrapper):
     """
 
     def __init__(self, env: gym.Env, inner_steps: int = 10, max_speed: float = 1.0, tracking_gain: float = 50.0):
-        spec = {"max_speed": max_speed, "tracking_gain": tracking_gain}
+        self._init_tracking(env, inner_steps, max_speed, tracking_gain, {})
+
+    def _init_tracking(self, env: gym.Env, inner_steps: int, max_speed: float, tracking_gain: float, spec: dict):
+        """The tracking part of the constructor; `spec` holds a subclass's other keywords."""
+        spec = {"max_speed": max_speed, "tracking_gain": tracking_gain, **spec}
         super().__init__(env, gym.spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32), inner_steps, spec)
         inner = env.unwrapped
         if getattr(inner, "control", None) != "acceleration" or not hasattr(inner, "robot"):
@@ -55,7 +59,11 @@ class DirectOSC(MacroStepWrapper):
     def condition(self, action: np.ndarray) -> None:
         self.velocity = np.asarray(action, dtype=float) * self.max_speed
 
+    def tip_velocity_for(self, obs) -> np.ndarray:
+        """The tip velocity (m/s) to track at observation `obs`: the agent's."""
+        return self.velocity
+
     def inner_action(self, obs) -> np.ndarray:
         inner = self.env.unwrapped
-        acceleration = self.osc.joint_acceleration(inner.q, inner.qdot, self.velocity)
+        acceleration = self.osc.joint_acceleration(inner.q, inner.qdot, self.tip_velocity_for(obs))
         return np.clip(acceleration / inner.max_joint_acceleration, -1.0, 1.0).astype(np.float32)

@@ -11,7 +11,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import mg_envs  # noqa: F401  (registers the ids)
 from mg_policies.common.macro_step import MacroStepWrapper
-from mg_policies.wrappers import CEPAction, DirectOSC, IFlowGoal
+from mg_policies.wrappers import CEPAction, CEPVelocity, DirectOSC, IFlowGoal, ResidualOSC
 
 
 class Counter(gym.Env):
@@ -77,8 +77,10 @@ def test_checks_of_the_base():
     [
         (lambda: CEPAction(gym.make("mg/CageReach-v0", scene="one_obstacle"), inner_steps=4, particles=20), 0),
         (lambda: IFlowGoal(gym.make("mg/S2VectorField-v0", shape="Sshape"), inner_steps=5, max_offset=0.2), None),
+        (lambda: CEPVelocity(gym.make("mg/PuckHit-v0", reward="r2"), inner_steps=3, energies={"horizon": 0.2}), None),
+        (lambda: ResidualOSC(gym.make("mg/PuckHit-v0"), inner_steps=3, particles=20, max_speed=0.5), None),
     ],
-    ids=["CEPAction", "IFlowGoal"],
+    ids=["CEPAction", "IFlowGoal", "CEPVelocity", "ResidualOSC"],
 )
 def test_wrapper_specs_are_json_and_rebuild_the_same_wrapper(make, kwargs):
     wrapped = make()
@@ -97,6 +99,8 @@ WRAPPERS = {
     "CEPAction": lambda: CEPAction(gym.make("mg/CageReach-v0", scene="one_obstacle"), inner_steps=4, particles=20),
     "IFlowGoal": lambda: IFlowGoal(gym.make("mg/S2VectorField-v0", shape="Sshape"), inner_steps=5, max_offset=0.2),
     "DirectOSC": lambda: DirectOSC(gym.make("mg/PuckHit-v0"), inner_steps=5),
+    "CEPVelocity": lambda: CEPVelocity(gym.make("mg/PuckHit-v0", reward="r3"), inner_steps=5),
+    "ResidualOSC": lambda: ResidualOSC(gym.make("mg/PuckHit-v0", reward="r2"), inner_steps=5),
 }
 
 

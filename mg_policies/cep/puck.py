@@ -1,0 +1,214 @@
+"""CEP for hitting a puck (thesis Sec. 4.5.3, Eq. 4.38): energies over the arm's joint
+accelerations that track the agent's desired tip velocity ψ, pull the mallet to the puck and
+keep every part of the arm above the table, maximised by the sampling optimiser of Alg. 6 at
+every control step; and the velocity-level CEP that guides residual control (Eq. 4.37).
+
+The leaves are those of App. A.4.1 (`mg_policies.cep.leaves`), over the one-step transition of
+horizon dt (Eq. A.28), with x the mallet tip and J its linear Jacobian:
+
+- **velocity tracking** of ψ: −m_ψ ||ẋ' − ψ||², ẋ' = ẋ + dt J a (the joint-velocity leaf's form,
+  Eqs. A.50-A.52, in the tip's space);
+- **puck attractor**: the target-position leaf (Eqs. A.29-A.33) to the puck's centre raised to
+  `attractor_height` above the table, −m_p ||x' − x_p||². With ψ and the attractor alone the
+  tip settles at ẋ = ψ − k (x − x_p), k = m_p dt / (2 m_ψ) (`PuckEnergies.attractor_gain`);
+- **table avoidance**: a hard (uniform) energy per body point above the table's footprint
+  (the arm's collision spheres and points along the mallet), its next height at least
+  table + radius + margin (the obstacle leaf, Eqs. A.40-A.46, with the table's plane as the
+  obstacle: distance = height, direction = the table's normal);
+- joint limits (Eqs. A.47-A.49) and a small joint-velocity damping (Eqs. A.50-A.52).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from mg_envs.puck_hit import scene
+from mg_envs.robots import Robot
+from mg_policies.arm.experts import BoundLeaf, QuadraticLeaf
+from mg_policies.cep import leaves
+from mg_policies.cep.composition import ComposedEnergy
+from mg_policies.common.sampling import OptimiserConfig, optimise
+
+MALLET_POINTS = (0.5, 1.0)  # fractions of the mallet's axis, from the flange to the tip, that must clear the table
+
+
+@dataclass(frozen=True)
+class PuckEnergies:
+    """Parameters of the puck-hitting energies.
+
+    horizon: dt of the one-step transition every leaf scores (s), as for reaching (0.1 s: the
+        table's hard energy looks far enough ahead for the arm to brake).
+    tracking_metric: m_ψ, weight of the squared tip-velocity error ((m/s)⁻²).
+    attractor_metric, attractor_alpha: m_p (m⁻²) and the truncation radius (m) of the puck
+        attractor; with the defaults the tip heads for the puck at 2 m/s per metre, at most
+        2 x 0.15 = 0.3 m/s, when ψ = 0.
+    attractor_height: the attractor's height above the table (m): the tip's centre there puts
+        the mallet's cap against the puck's side, clear of the table.
+    velocity_metric: weight of the joint-velocity damping.
+    table_margin: clearance (m) between the table and every body point's surface.
+    """
+
+    horizon: float = 0.1
+    tracking_metric: float = 0.025
+    attractor_metric: float = 1.0
+    attractor_alpha: float = 0.15
+    attractor_height: float = 0.03
+    velocity_metric: float = 0.0005
+    table_margin: float = 0.005
+
+    @property
+    def attractor_gain(self) -> float:
+        """k (1/s) of the tip's steady velocity ψ − k (x − x_p) (module docstring)."""
+        return self.attractor_metric * self.horizon / (2.0 * self.tracking_metric)
+
+
+@dataclass(frozen=True)
+class TipState:
+    """The mallet tip and the points that must clear the table, at one (q, q̇)."""
+
+    position: np.ndarray  # (3,)
+    velocity: np.ndarray  # (3,)
+    jacobian: np.ndarray  # (3, n) linear rows
+    heights: np.ndarray  # (P,) of the points above the table's footprint
+    height_rates: np.ndarray  # (P,)
+    height_rows: np.ndarray  # (P, n): a -> the points' vertical acceleration
+    clearances: np.ndarray  # (P,) least height of each point (table + radius + margin)
+
+
+def _over_table(points: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """Which points (P, 3) lie over the table's footprint, grown by their radius."""
+    reach = np.asarray(scene.TABLE_HALF) + radii[:, None]
+    return np.all(np.abs(points[:, :2] - np.asarray(scene.TABLE_CENTER)) <= reach, axis=1)
+
+
+def tip_state(robot: Robot, tip_offset: np.ndarray, q: np.ndarray, qdot: np.ndarray, margin: float) -> TipState:
+    """The tip's kinematics and the table-clearance points (the arm's collision spheres and
+    `MALLET_POINTS`), by pinocchio, in one pass."""
+    kinematics = robot.kinematics(q)
+    rotation, flange = kinematics.ee_pose[:3, :3], kinematics.ee_pose[:3, 3]
+    linear, angular = kinematics.ee_jacobian[:3], kinematics.ee_jacobian[3:]
+    along = rotation @ tip_offset[:3, 3]
+    mallet_levers = np.array([fraction * along for fraction in MALLET_POINTS])  # (M, 3) world offsets
+    # J_p = J_v − [r]× J_ω for a point at lever r from the flange
+    mallet_jacobians = linear[None] - np.cross(mallet_levers[:, :, None], angular[None], axis=1)
+    points = np.concatenate([kinematics.sphere_centers, flange + mallet_levers])
+    jacobians = np.concatenate([kinematics.sphere_jacobians, mallet_jacobians])
+    radii = np.concatenate([robot.spheres.radii, np.full(len(MALLET_POINTS), scene.MALLET_RADIUS)])
+    over = _over_table(points, radii)
+    height_rows = jacobians[over, 2]
+    tip_jacobian = mallet_jacobians[-1]
+    return TipState(
+        position=flange + mallet_levers[-1],
+        velocity=tip_jacobian @ qdot,
+        jacobian=tip_jacobian,
+        heights=points[over, 2],
+        height_rates=height_rows @ qdot,
+        height_rows=height_rows,
+        clearances=scene.TABLE_TOP + radii[over] + margin,
+    )
+
+
+def attractor_point(puck: np.ndarray, height: float) -> np.ndarray:
+    """The puck's centre at `height` above the table."""
+    return np.array([puck[0], puck[1], scene.TABLE_TOP + height])
+
+
+class PuckCEPController:
+    """Joint accelerations that track a desired tip velocity ψ near the puck without touching
+    the table (Eq. 4.38; module docstring).
+
+    Args:
+        robot: the arm (`mg/PuckHit-v0`'s `robot`), with collision spheres.
+        tip_offset: the mallet tip's pose in the flange frame (the env's `tip_offset`).
+        max_acceleration: rad/s² bound of each joint acceleration; control_dt: the env's step.
+        energies, optimiser: `PuckEnergies`, `OptimiserConfig` (defaults if None).
+        seed: seed of the optimiser's torch.Generator.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        tip_offset: np.ndarray,
+        max_acceleration: np.ndarray,
+        control_dt: float,
+        energies: PuckEnergies | None = None,
+        optimiser: OptimiserConfig | None = None,
+        seed: int = 0,
+    ):
+        self.robot, self.tip_offset = robot, np.asarray(tip_offset, dtype=float)
+        self.max_acceleration = np.broadcast_to(np.asarray(max_acceleration, dtype=float), (robot.nv,)).copy()
+        self.control_dt = float(control_dt)
+        self.energies, self.optimiser = energies or PuckEnergies(), optimiser or OptimiserConfig()
+        self.generator = torch.Generator().manual_seed(seed)
+
+    def leaves(
+        self, q: np.ndarray, qdot: np.ndarray, puck: np.ndarray, psi: np.ndarray
+    ) -> tuple[list[QuadraticLeaf], list[BoundLeaf]]:
+        """Every leaf's expert at (q, q̇) for the puck at `puck` and the desired tip velocity ψ."""
+        e, dt = self.energies, self.energies.horizon
+        tip = tip_state(self.robot, self.tip_offset, q, qdot, e.table_margin)
+        goal = attractor_point(puck, e.attractor_height)
+        quadratic = [
+            QuadraticLeaf(tip.jacobian, (np.asarray(psi, dtype=float) - tip.velocity) / dt, e.tracking_metric * dt**2),
+            leaves.target_position(
+                tip.position, tip.velocity, tip.jacobian, goal, e.attractor_metric, dt, e.attractor_alpha
+            ),
+            leaves.joint_velocity(qdot, e.velocity_metric, dt),
+        ]
+        bounds = [
+            leaves.obstacle_avoidance(tip.heights, tip.height_rates, tip.clearances, tip.height_rows, dt),
+            leaves.joint_limits(q, qdot, self.robot.q_lower, self.robot.q_upper, dt),
+        ]
+        return quadratic, bounds
+
+    def acceleration_box(self, qdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Admissible joint accelerations: within the bound, the next velocity within the limits."""
+        vlim = self.robot.velocity_limits
+        lower = np.maximum(-self.max_acceleration, (-vlim - qdot) / self.control_dt)
+        return lower, np.minimum(self.max_acceleration, (vlim - qdot) / self.control_dt)
+
+    def joint_acceleration(self, q: np.ndarray, qdot: np.ndarray, puck: np.ndarray, psi: np.ndarray) -> np.ndarray:
+        """The CEP action (rad/s²) at (q, q̇), the puck at `puck`, for the desired tip velocity ψ."""
+        q, qdot = np.asarray(q, dtype=float), np.asarray(qdot, dtype=float)
+        energy = ComposedEnergy(*self.leaves(q, qdot, puck, psi), device=None)
+        best, _ = optimise(energy.score, *self.acceleration_box(qdot), self.optimiser, self.generator)
+        return best
+
+
+class GuidingVelocityCEP:
+    """The guiding policy π_g of residual control (Eq. 4.37): a CEP over the tip's velocity v
+    with the puck attractor, −||v − k (x̂_p − x)||² (x̂_p the attractor point truncated to the
+    α-ball around x, Eq. A.33, k `PuckEnergies.attractor_gain`), and the table's hard energy on
+    the mallet tip, its next height x_z + dt v_z at least its clearance; v within ±`max_speed`.
+
+    Residual control adds the agent's ψ to this v: the table energy shapes only π_g's share of
+    the motion, which is the baseline's point.
+    """
+
+    def __init__(
+        self,
+        max_speed: float,
+        energies: PuckEnergies | None = None,
+        optimiser: OptimiserConfig | None = None,
+        seed: int = 0,
+    ):
+        self.max_speed = float(max_speed)
+        self.energies, self.optimiser = energies or PuckEnergies(), optimiser or OptimiserConfig(steps=3)
+        self.generator = torch.Generator().manual_seed(seed)
+
+    def velocity(self, tip: np.ndarray, puck: np.ndarray) -> np.ndarray:
+        """π_g's tip velocity (m/s) for the tip at `tip` and the puck at `puck`."""
+        e = self.energies
+        goal = leaves.truncated_target(tip, attractor_point(puck, e.attractor_height), e.attractor_alpha)
+        clearance = scene.TABLE_TOP + scene.MALLET_RADIUS + e.table_margin
+        energy = ComposedEnergy(
+            [QuadraticLeaf(np.eye(3), e.attractor_gain * (goal - tip), 1.0)],
+            [BoundLeaf(np.array([[0.0, 0.0, 1.0]]), np.array([(clearance - tip[2]) / e.horizon]), np.array([np.inf]))],
+            device=None,
+        )
+        bound = np.full(3, self.max_speed)
+        best, _ = optimise(energy.score, -bound, bound, self.optimiser, self.generator)
+        return best

@@ -16,6 +16,10 @@ class CommandParser(argparse.ArgumentParser):
         command = self.prog.partition(" ")[2]
         self.exit(2, f"mg: error: {command + ': ' if command else ''}{message}\n")
 
+    def _check_value(self, action, value):
+        if not isinstance(action, TrainTargets):  # after `mg train` any first word passes: an env id
+            super()._check_value(action, value)
+
 
 def cmd_list(args: argparse.Namespace) -> None:
     from training.registry import mg_env_ids
@@ -309,6 +313,116 @@ def cmd_train_iflow(args: argparse.Namespace) -> None:
     print(f"goal: {config['goal']}")
 
 
+def cmd_train_agent(args: argparse.Namespace) -> None:
+    from training.arguments import json_object
+    from training.train_agent import RunConfig, train_agent
+
+    config = RunConfig(
+        env_id=args.env_id,
+        algo=args.algo,
+        wrapper=args.wrapper,
+        env_kwargs=json_object(args.env_kwargs, "--env-kwargs"),
+        wrapper_kwargs=json_object(args.wrapper_kwargs, "--wrapper-kwargs"),
+        hyperparameters=json_object(args.hyperparameters, "--hyperparameters"),
+        timesteps=args.timesteps,
+        seed=args.seed,
+        envs=args.envs,
+        epoch_steps=args.epoch_steps,
+    )
+    try:
+        summary = train_agent(config, args.out, resume=args.resume)
+    except KeyboardInterrupt:
+        sys.exit(f"interrupted; the last checkpoint is in {args.out}: add --resume to the same command to continue")
+    nan = float("nan")
+    row = {"return_mean": nan, "success_rate": nan, "collisions_total": 0, **(summary["last_epoch"] or {})}
+    print(
+        f"{args.algo} on {args.env_id} ({args.wrapper}): {summary['timesteps']} timesteps, {summary['epochs']} epochs; "
+        f"last epoch: return {row['return_mean']:.2f}, success {row['success_rate']:.2f}, "
+        f"collisions so far {row['collisions_total']}"
+    )
+    print(f"wrote {args.out}/ (run.json, progress.csv, tensorboard/, the model); mg eval policy {args.out} reloads it")
+
+
+def cmd_eval_policy(args: argparse.Namespace) -> None:
+    from training.eval_policy import eval_policy
+    from training.report import report, run_metadata
+
+    meta = run_metadata(args.seed, run=str(args.folder), episodes=args.episodes)
+    config, rows = eval_policy(args.folder, args.episodes, args.seed)
+    report(
+        "eval policy", rows, {**meta, "env": config.env_id, "algo": config.algo, "wrapper": config.wrapper}, args.json
+    )
+    successes = sum(row["success"] for row in rows)
+    collisions = sum(row["collision"] for row in rows)
+    mean_return = sum(row["return"] for row in rows) / len(rows)
+    print(f"{successes}/{len(rows)} successes, {collisions} with a collision, mean return {mean_return:.2f}")
+
+
+def cmd_eval_puck_rl(args: argparse.Namespace) -> None:
+    from pathlib import Path
+
+    from training.arguments import parse_list
+    from training.eval_puck_rl import POLICIES, REWARDS, plot_puck_rl, puck_rl_runs, train_and_evaluate
+    from training.report import report, run_metadata
+    from training.runner import run_jobs, runner_kwargs
+    from training.train_agent import ALGOS
+
+    policies = parse_list(args.policies, tuple(POLICIES), "policies")
+    rewards = parse_list(args.rewards, REWARDS, "rewards")
+    algos = parse_list(args.algos, ALGOS, "algos")
+    out = Path(args.out or (Path(args.json).with_suffix("") if args.json else "runs/puck_rl"))
+    runs = puck_rl_runs(policies, rewards, algos, args.seeds, args.timesteps, args.seed, out, args.eval_episodes)
+    meta = run_metadata(args.seed, seeds=args.seeds, timesteps=args.timesteps, eval_episodes=args.eval_episodes,
+                        out=str(out))  # fmt: skip
+    rows = run_jobs(train_and_evaluate, runs, desc="eval puck-rl", unit="run", **runner_kwargs(args))
+    out.mkdir(parents=True, exist_ok=True)
+    plot_puck_rl(runs, out / "puck_rl.png")
+    report("eval puck-rl", rows, meta, args.json)
+    print(f"wrote {out}/puck_rl.png and one mg train run per row in {out}/ (mg eval policy reloads each)")
+
+
+class TrainTargets(argparse._SubParsersAction):
+    """`mg train iflow ...` or `mg train ENV_ID ...`: a first word that names no trainer is an
+    env id, for the `agent` trainer."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        if values and values[0] not in self._name_parser_map:
+            values = ["agent", *values]
+        super().__call__(parser, namespace, values, option_string)
+
+
+def add_train_agent_parser(trainers) -> None:
+    from mg_policies.wrappers.by_name import WRAPPER_NAMES
+    from training.train_agent import ALGOS
+
+    agent = trainers.add_parser(
+        "agent",
+        help="an RL agent through a structured policy: mg train ENV_ID --algo ppo --wrapper cep ...",
+        description="Train an RL agent (SB3 or torchrl) whose action is a structured policy's parameters.",
+    )
+    agent.add_argument("env_id", help="a registered id, e.g. mg/PuckHit-v0 (see mg list)")
+    agent.add_argument("--algo", choices=ALGOS, required=True)
+    agent.add_argument(
+        "--wrapper", choices=WRAPPER_NAMES, default="none", help="the structured policy the agent acts through"
+    )
+    agent.add_argument("--wrapper-kwargs", default="{}", help="its arguments as JSON, e.g. '{\"inner_steps\": 10}'")
+    agent.add_argument("--env-kwargs", default="{}", help='env arguments as JSON, e.g. \'{"reward": "r3"}\'')
+    agent.add_argument(
+        "--hyperparameters", default="{}", help="JSON overrides of the algorithm's (thesis Tables A.3-A.5 on PuckHit)"
+    )
+    agent.add_argument("--timesteps", type=positive_int, required=True, help="agent steps in all (over every env)")
+    agent.add_argument(
+        "--envs", type=positive_int, default=1, help="envs stepped together, in subprocesses (default 1)"
+    )
+    agent.add_argument(
+        "--epoch-steps", type=positive_int, default=3000, help="agent steps per logged epoch (default 3000)"
+    )
+    agent.add_argument("--seed", type=seed_int, default=0)
+    agent.add_argument("--out", required=True, help="the run's folder (new, or the interrupted run's with --resume)")
+    agent.add_argument("--resume", action="store_true", help="continue the run in --out up to --timesteps")
+    agent.set_defaults(run=cmd_train_agent)
+
+
 def lasa_radius(text: str) -> float:
     """An argparse type: a radius in (0, pi) rad, inside the first cover of S²'s chart."""
     import math
@@ -390,8 +504,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_runner_arguments(cep, episodes=10)
     cep.set_defaults(run=cmd_bench_cep)
 
-    train = commands.add_parser("train", help="training")
-    trainers = train.add_subparsers(dest="trainer", required=True)
+    train = commands.add_parser("train", help="training: mg train iflow ... or mg train ENV_ID --algo ...")
+    trainers = train.add_subparsers(dest="trainer", required=True, action=TrainTargets)
+    add_train_agent_parser(trainers)
     iflow = trainers.add_parser("iflow", help="a stable vector field from your demonstrations (.npy / .npz)")
     iflow.add_argument("--demos", required=True, help="a .npy (N, T, ...) or .npz (one array per trajectory)")
     iflow.add_argument(
@@ -477,6 +592,28 @@ def build_parser() -> argparse.ArgumentParser:
     pour.add_argument("--out", default=None, help="figures and checkpoints (default: the JSON path without .json)")
     add_runner_arguments(pour, episodes=10)
     pour.set_defaults(run=cmd_eval_pour)
+
+    puck = experiments.add_parser(
+        "puck-rl", help="RL through CEP, direct and residual OSC on mg/PuckHit-v0 (thesis Fig. 4.13)"
+    )
+    puck.add_argument("--policies", default="all", help="direct, residual, cep or all")
+    puck.add_argument("--rewards", default="all", help="r1, r2, r3 or all")
+    puck.add_argument("--algos", default="ppo,sac", help="ppo, sac, td3, ddpg, torchrl-ppo or all (default ppo,sac)")
+    puck.add_argument("--seeds", type=positive_int, default=2, help="training seeds per setting (default 2)")
+    puck.add_argument("--timesteps", type=positive_int, default=30000, help="agent steps per run (default 30000)")
+    puck.add_argument(
+        "--eval-episodes", type=positive_int, default=10, help="deterministic episodes after training (default 10)"
+    )
+    puck.add_argument("--out", default=None, help="the runs and the figure (default: the JSON path without .json)")
+    add_job_arguments(puck)
+    puck.set_defaults(run=cmd_eval_puck_rl)
+
+    policy = experiments.add_parser("policy", help="reload an agent trained by mg train and run it")
+    policy.add_argument("folder", metavar="DIR", help="the run's folder (mg train's --out)")
+    policy.add_argument("--episodes", type=positive_int, default=10, help="episodes (default 10)")
+    policy.add_argument("--seed", type=seed_int, default=0, help="seed of the first episode; the next ones count up")
+    policy.add_argument("--json", default=None, metavar="PATH", help="write the result document here")
+    policy.set_defaults(run=cmd_eval_policy)
     return parser
 
 

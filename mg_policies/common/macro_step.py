@@ -27,6 +27,13 @@ from mg_envs.core.validation import validated_action
 from mg_policies.common.checkpoints import plain_data
 
 
+def _handed_out(obs: Any) -> Any:
+    """The observation for the caller: a Dict observation's own dict, so that a caller that
+    rewrites its entries in place (torchrl's GymWrapper turns them into tensors) leaves the
+    structured policy's copy as the env gave it."""
+    return dict(obs) if isinstance(obs, dict) else obs
+
+
 class MacroStepWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """`inner_steps` env steps of a structured policy per agent step (module docstring).
 
@@ -67,7 +74,7 @@ class MacroStepWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         self._obs, info = self.env.reset(seed=seed, options=options)
         self.on_reset(seed)
-        return self._obs, info
+        return _handed_out(self._obs), info
 
     def step(self, action):
         if self._obs is None:
@@ -78,7 +85,7 @@ class MacroStepWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
             self._obs, reward, terminated, truncated, info = self.env.step(self.inner_action(self._obs))
             if terminated or truncated:
                 break
-        return self._obs, float(reward), terminated, truncated, self.step_info(info)
+        return _handed_out(self._obs), float(reward), terminated, truncated, self.step_info(info)
 
     def compute_reward(self, achieved_goal, desired_goal, info):
         """The wrapped goal-conditioned env's `compute_reward` (an agent step's reward is its last

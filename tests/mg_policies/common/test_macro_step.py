@@ -116,3 +116,13 @@ def test_sb3s_checker_passes_on_the_wrappers_of_goal_envs_and_their_reward_is_co
     obs, _ = env.reset(seed=0)
     obs, reward, _, _, info = env.step(np.full(env.action_space.shape, 0.5, np.float32))
     assert reward == pytest.approx(float(env.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)))
+
+
+@pytest.mark.parametrize("name", list(WRAPPERS))
+def test_torchrls_checker_passes_on_the_wrappers(name):
+    from torchrl.envs import GymWrapper
+    from torchrl.envs.utils import check_env_specs
+
+    env = GymWrapper(WRAPPERS[name]())
+    check_env_specs(env, seed=0)  # raises if a rollout's data leave the specs
+    env.close()

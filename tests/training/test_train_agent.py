@@ -1,0 +1,124 @@
+"""`mg train ENV_ID --algo ...` and `mg eval policy`: runs, their files, resuming, errors."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from training.cli import main
+from training.epoch_log import EpochLog, LogState, read_progress
+
+
+def rows_of(path):
+    with path.open(newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+def test_ppo_through_cep_on_cage_reach_trains_and_mg_eval_policy_reloads_it(tmp_path, capsys):
+    out = tmp_path / "run"
+    main(["train", "mg/CageReach-v0", "--algo", "ppo", "--wrapper", "cep", "--timesteps", "2000", "--out", str(out)])
+    assert {"run.json", "progress.csv", "model.zip", "state.json", "tensorboard"} <= {p.name for p in out.iterdir()}
+    assert any((out / "tensorboard").iterdir())
+    config = json.loads((out / "run.json").read_text())
+    assert (config["env_id"], config["algo"], config["wrapper"]) == ("mg/CageReach-v0", "ppo", "cep")
+    progress = read_progress(out / "progress.csv")
+    assert progress[-1]["timesteps"] == 2048  # whole PPO rollouts of 2048 steps
+    assert sum(row["episodes"] for row in progress) >= 2  # 750-step episodes
+    capsys.readouterr()
+    main(["eval", "policy", str(out), "--episodes", "2", "--seed", "4", "--json", str(tmp_path / "eval.json")])
+    first = json.loads((tmp_path / "eval.json").read_text())
+    assert first["meta"]["wrapper"] == "cep" and len(first["rows"]) == 2
+    assert all(row["steps"] == 750 and not row["collision"] for row in first["rows"])
+    main(["eval", "policy", str(out), "--episodes", "2", "--seed", "4", "--json", str(tmp_path / "again.json")])
+    assert json.loads((tmp_path / "again.json").read_text())["rows"] == first["rows"]  # deterministic
+
+
+def test_sac_resumes_a_run_with_its_model_and_replay_buffer(tmp_path):
+    out = tmp_path / "run"
+    command = ["train", "mg/PuckHit-v0", "--algo", "sac", "--wrapper", "direct-osc", "--epoch-steps", "150",
+               "--hyperparameters", '{"learning_starts": 50, "buffer_size": 2000}', "--out", str(out)]  # fmt: skip
+    main([*command, "--timesteps", "300"])
+    assert json.loads((out / "state.json").read_text())["timesteps"] == 300
+    assert json.loads((out / "run.json").read_text())["hyperparameters"]["target_entropy"] == -6.0  # Table A.4
+    main([*command, "--timesteps", "450", "--resume"])
+    progress = rows_of(out / "progress.csv")
+    assert [int(row["timesteps"]) for row in progress] == [150, 300, 450]
+    assert int(progress[-1]["episodes"]) == 0 and int(rows_of(out / "progress.csv")[0]["episodes"]) == 0
+    from stable_baselines3 import SAC
+
+    model = SAC.load(out / "model.zip")
+    model.load_replay_buffer(out / "replay_buffer.pkl")
+    assert model.num_timesteps == 450 and model.replay_buffer.size() == 450
+
+
+def test_torchrl_ppo_with_two_envs_trains_and_reloads(tmp_path):
+    out = tmp_path / "run"
+    main(["train", "mg/PuckHit-v0", "--algo", "torchrl-ppo", "--wrapper", "cep", "--envs", "2", "--timesteps",
+          "600", "--epoch-steps", "600", "--env-kwargs", '{"reward": "r3"}', "--out", str(out)])  # fmt: skip
+    progress = read_progress(out / "progress.csv")
+    assert progress[-1]["timesteps"] == 600 and progress[-1]["episodes"] == 2  # 2 envs x 300 agent steps
+    assert progress[-1]["collisions_total"] == 0  # CEP keeps the arm off the table
+    main(["eval", "policy", str(out), "--episodes", "1", "--json", str(tmp_path / "eval.json")])
+    row = json.loads((tmp_path / "eval.json").read_text())["rows"][0]
+    assert row["steps"] == 300 and not row["collision"]
+
+
+def test_the_epoch_log_discounts_counts_and_closes_a_partial_epoch(tmp_path):
+    log = EpochLog(tmp_path, n_envs=2, gamma=0.5, epoch_steps=4)
+    done = {"success": True, "table_contacts": 3}
+    assert log.record([1.0, 2.0], [False, False], [{}, {}]) is None
+    row = log.record([1.0, 2.0], [True, False], [done, {}])  # env 0 ends: 1 + 1, discounted 1 + 0.5
+    assert row["episodes"] == 1 and row["return_mean"] == 2.0 and row["discounted_return_mean"] == 1.5
+    assert row["success_rate"] == 1.0 and row["collisions"] == 1
+    log.record([4.0, 1.0], [False, True], [{}, {"collision": False}])  # env 1: 2 + 2 + 1, discounted 2 + 1 + 0.25
+    log.finish()
+    assert log.last_row["timesteps"] == 6 and log.last_row["discounted_return_mean"] == 3.25
+    assert log.last_row["collisions"] == 0 and log.last_row["collisions_total"] == 1
+    log.close()
+    resumed = EpochLog(tmp_path, n_envs=1, gamma=0.5, epoch_steps=4, state=LogState(**log.state_dict()))
+    resumed.record([1.0], [True], [{}])
+    resumed.finish()
+    resumed.close()
+    assert [row["epoch"] for row in read_progress(tmp_path / "progress.csv")] == [1, 2, 3]
+    assert np.isnan(read_progress(tmp_path / "progress.csv")[-1]["success_rate"]) is np.False_
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["mg/Nope-v0", "--algo", "ppo"], "unknown env ids ['mg/Nope-v0']"),
+        (["mg/PuckHit-v0", "--algo", "a2c"], "train agent: argument --algo: invalid choice: 'a2c'"),
+        (["mg/PuckHit-v0", "--algo", "ppo", "--wrapper", "cep", "--wrapper-kwargs", '{"speed": 1}'],
+         "cannot wrap mg/PuckHit-v0 with 'cep'"),
+        (["mg/PuckHit-v0", "--algo", "ppo", "--wrapper", "iflow-goal"], "cannot wrap mg/PuckHit-v0 with 'iflow-goal'"),
+        (["mg/PuckHit-v0", "--algo", "ppo", "--env-kwargs", '{"reward": "r9"}'], "cannot make mg/PuckHit-v0 with"),
+        (["mg/PuckHit-v0", "--algo", "ppo", "--hyperparameters", '{"n_stepz": 5}'], "bad --hyperparameters for ppo"),
+        (["mg/PuckHit-v0", "--algo", "ppo", "--hyperparameters", "[1]"], "--hyperparameters takes a JSON object"),
+        (["mg/PuckHit-v0", "--algo", "ppo", "--resume"], "--resume: "),
+    ],
+)  # fmt: skip
+def test_bad_training_arguments_are_usage_errors(tmp_path, extra, message, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["train", *extra, "--timesteps", "10", "--out", str(tmp_path / "run")])
+    assert exit_info.value.code == 2
+    assert capsys.readouterr().err.splitlines()[-1].startswith(f"mg: error: {message}")
+
+
+def test_a_used_folder_and_a_resume_of_another_run_are_usage_errors(tmp_path, capsys):
+    out = tmp_path / "run"
+    main(["train", "mg/PuckHit-v0", "--algo", "ppo", "--timesteps", "60", "--hyperparameters",
+          '{"n_steps": 60}', "--out", str(out)])  # fmt: skip
+    for extra, message in (
+        ([], f"{out} is not empty"),
+        (["--resume"], "--resume: the run has done 60 timesteps already"),
+    ):
+        with pytest.raises(SystemExit):
+            main(["train", "mg/PuckHit-v0", "--algo", "ppo", "--timesteps", "60", "--out", str(out), *extra])
+        assert capsys.readouterr().err.splitlines()[-1].startswith(f"mg: error: {message}")
+    with pytest.raises(SystemExit):
+        main(["train", "mg/PuckHit-v0", "--algo", "sac", "--timesteps", "90", "--out", str(out), "--resume"])
+    assert "holds a run of ppo on mg/PuckHit-v0" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["eval", "policy", str(tmp_path)])
+    assert capsys.readouterr().err.strip().endswith("it is not the folder of an `mg train` run")

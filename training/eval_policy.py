@@ -1,0 +1,70 @@
+"""`mg eval policy DIR`: reload a trained agent (`mg train`) and run it, deterministically,
+for K episodes in the env it was trained in: rows {"episode", "return", "discounted_return",
+"success", "collision", "steps"}."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from training.epoch_log import collided, succeeded
+from training.train_agent import RunConfig, make_env, sb3_class
+
+
+def trained_policy(config: RunConfig, out: Path, env):
+    """`policy(observation) -> action`, the run's agent acting deterministically."""
+    if config.algo == "torchrl-ppo":
+        import torch
+        from tensordict import TensorDict
+        from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+        from training.torchrl_ppo import load_actor
+
+        actor = load_actor(config, out, env.observation_space.shape[0], env.action_space.shape[0])
+
+        def act(observation: np.ndarray) -> np.ndarray:
+            data = TensorDict({"observation": torch.as_tensor(observation, dtype=torch.float32)}, [])
+            with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+                return actor(data)["action"].numpy()
+
+        return act
+    model = sb3_class(config.algo).load(out / "model.zip", device="cpu")
+    return lambda observation: model.predict(observation, deterministic=True)[0]
+
+
+def eval_policy(
+    out: str | Path, episodes: int, seed: int, progress: bool = True
+) -> tuple[RunConfig, list[dict[str, Any]]]:
+    import torch
+
+    out = Path(out)
+    config = RunConfig.read(out)
+    torch.set_num_threads(1)
+    env = make_env(config)
+    policy = trained_policy(config, out, env)
+    gamma = float(config.hyperparameters.get("gamma", 0.99))
+    rows = []
+    for episode in tqdm(range(episodes), desc="eval policy", unit="episode", disable=not progress):
+        observation, info = env.reset(seed=seed + episode)
+        total = discounted = 0.0
+        for step in range(10**7):
+            observation, reward, terminated, truncated, info = env.step(policy(observation))
+            total += reward
+            discounted += gamma**step * reward
+            if terminated or truncated:
+                break
+        rows.append(
+            {
+                "episode": episode,
+                "return": total,
+                "discounted_return": discounted,
+                "success": succeeded(info),
+                "collision": collided(info),
+                "steps": step + 1,
+            }
+        )
+    env.close()
+    return config, rows

@@ -1,6 +1,9 @@
 """`mg bench env`: env steps per second under random actions, next to raw `mj_step` per second
-of the same MuJoCo model in the same run. `--peer`, timing against an env of another Python
-in turns, is training.bench_peer."""
+of the same MuJoCo model in the same run; and, for every structured-policy wrapper an env takes
+(`mg_policies.wrappers.structured_wrapper`; `iflow-goal` on S² only, an arm's field needs a
+checkpoint), agent steps per second under random actions and the low-level env steps per
+second they make. `--peer`, timing against an env of another Python in turns, is
+training.bench_peer."""
 
 from __future__ import annotations
 
@@ -41,21 +44,73 @@ def raw_mj_steps_per_second(env: gym.Env, steps: int, seed: int) -> float:
     return steps / (time.perf_counter() - start)
 
 
-def bench_envs(steps: int = 2000, seed: int = 0, env_ids: list[str] | None = None) -> list[dict]:
+class _CountSteps(gym.Wrapper):
+    """Counts the env steps a structured policy makes below its wrapper."""
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        self.count = 0
+
+    def step(self, action):
+        self.count += 1
+        return self.env.step(action)
+
+
+def wrapper_rows(env_id: str, wrappers: list[str], steps: int, seed: int) -> list[dict]:
+    """Agent and low-level steps per second of each of `wrappers` that `env_id` takes."""
+    from mg_policies.wrappers import structured_wrapper
+
+    rows = []
+    for name in wrappers:
+        counter = _CountSteps(gym.make(env_id, disable_env_checker=True))
+        try:
+            env = structured_wrapper(name, counter)
+        except (TypeError, ValueError):  # a wrapper for other envs
+            continue
+        env.reset(seed=seed)
+        env.action_space.seed(seed)
+        counter.count = 0
+        seconds = timed_steps(env, steps)["seconds"]
+        substeps = getattr(env.unwrapped, "substeps", None)
+        rows.append(
+            {
+                "env": env_id,
+                "wrapper": name,
+                "agent_steps_per_s": steps / seconds,
+                "env_steps_per_s": counter.count / seconds,
+                "raw_mj_steps_per_s": None,
+                "mj_steps_per_env_step": substeps,
+            }
+        )
+        env.close()
+    return rows
+
+
+def bench_envs(
+    steps: int = 2000, seed: int = 0, env_ids: list[str] | None = None, wrappers: list[str] | None = None
+) -> list[dict]:
+    """Rows per env (`wrapper` "none") and per wrapper of `wrappers` (default every one) it takes."""
     import mujoco
 
+    from mg_policies.wrappers import WRAPPER_NAMES
+
+    wrappers = [name for name in (WRAPPER_NAMES if wrappers is None else wrappers) if name != "none"]
     rows = []
     for env_id in tqdm(env_ids or mg_env_ids(), desc="bench env", unit="env"):
         env = gym.make(env_id, disable_env_checker=True)
         substeps = getattr(env.unwrapped, "substeps", None)
         has_mujoco = isinstance(getattr(env.unwrapped, "model", None), mujoco.MjModel)
+        per_second = env_steps_per_second(env, steps, seed)
         rows.append(
             {
                 "env": env_id,
-                "env_steps_per_s": env_steps_per_second(env, steps, seed),
+                "wrapper": "none",
+                "agent_steps_per_s": per_second,
+                "env_steps_per_s": per_second,
                 "raw_mj_steps_per_s": raw_mj_steps_per_second(env, steps * substeps, seed) if has_mujoco else None,
                 "mj_steps_per_env_step": substeps,
             }
         )
         env.close()
+        rows += wrapper_rows(env_id, wrappers, max(1, steps // 10), seed)  # an agent step is ~10 env steps
     return rows

@@ -70,8 +70,12 @@ def cmd_bench_env(args: argparse.Namespace) -> None:
     for flag, value in (("--peer-python", args.peer_python), ("--rounds", args.rounds)):
         if value is not None:
             raise UsageError(f"{flag} needs --peer ENV_ID, the env to time against")
+    from mg_policies.wrappers import WRAPPER_NAMES
+    from training.arguments import parse_list
+
+    wrappers = parse_list(args.wrappers, WRAPPER_NAMES, "wrappers")
     meta = run_metadata(args.seed, steps=args.steps)  # the revision that runs, taken before the run
-    rows = bench_envs(steps=args.steps, seed=args.seed, env_ids=args.envs)
+    rows = bench_envs(steps=args.steps, seed=args.seed, env_ids=args.envs, wrappers=wrappers)
     report("bench env", rows, meta, args.json)
 
 
@@ -466,6 +470,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     env.add_argument("--seed", type=seed_int, default=0)
     env.add_argument("--envs", nargs="*", default=None, help="ids to bench (default: every mg/ id)")
+    env.add_argument(
+        "--wrappers",
+        default="all",
+        help="structured-policy wrappers to time on each env that takes them, agent steps of --steps/10 "
+        "(cep, direct-osc, residual-osc, iflow-goal, all, or none for the bare envs only)",
+    )
     env.add_argument(
         "--peer",
         default=None,

@@ -28,11 +28,16 @@ def test_list_prints_the_registered_ids(capsys):
 def test_bench_env_rows(tmp_path):
     main(["bench", "env", "--steps", "50", "--json", str(tmp_path / "env.json")])
     rows = read(tmp_path / "env.json")
-    by_env = {row["env"]: row for row in rows}
+    by_env = {row["env"]: row for row in rows if row["wrapper"] == "none"}
     assert set(by_env) >= {"mg/CageReach-v0", "mg/S2VectorField-v0"}
     assert all(row["env_steps_per_s"] > 0 for row in rows)
     assert by_env["mg/CageReach-v0"]["raw_mj_steps_per_s"] > 0
     assert by_env["mg/S2VectorField-v0"]["raw_mj_steps_per_s"] is None  # no MuJoCo physics to compare with
+    wrapped = {(row["env"], row["wrapper"]): row for row in rows if row["wrapper"] != "none"}
+    assert {("mg/PuckHit-v0", name) for name in ("cep", "direct-osc", "residual-osc")} <= set(wrapped)
+    assert ("mg/S2VectorField-v0", "iflow-goal") in wrapped and ("mg/SE2Peg-v0", "cep") not in wrapped
+    for row in wrapped.values():  # 10 env steps per agent step, fewer only where an episode ended
+        assert 5 * row["agent_steps_per_s"] < row["env_steps_per_s"] <= 10 * row["agent_steps_per_s"] * 1.0001
 
 
 def test_eval_cage_rows_and_plot(tmp_path):
@@ -127,6 +132,12 @@ def test_bench_cep_ablation_counts_successes_per_setting(tmp_path):
         (["demo", "--seed", "x"], "demo: argument --seed: must be an integer >= 0, got 'x'"),
         (["record", "mg/CageReach-v0", "--steps", "1.5"], "record: argument --steps: must be an integer >= 1"),
         (["bench", "nothing"], "bench: argument target: invalid choice: 'nothing'"),
+        (["bench", "env", "--wrappers", "cep,pid"], "unknown wrappers ['pid']"),
+        (["eval", "puck-rl", "--policies", "cep,pid"], "unknown policies ['pid']"),
+        (["eval", "puck-rl", "--rewards", "r4"], "unknown rewards ['r4']"),
+        (["eval", "puck-rl", "--algos", "a2c"], "unknown algos ['a2c']"),
+        (["eval", "puck-rl", "--seeds", "0"], "eval puck-rl: argument --seeds: must be an integer >= 1"),
+        (["eval", "policy"], "eval policy: the following arguments are required: DIR"),
     ],
 )
 def test_bad_arguments_are_usage_errors_before_any_work(argv, message, capsys):

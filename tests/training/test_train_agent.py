@@ -122,3 +122,20 @@ def test_a_used_folder_and_a_resume_of_another_run_are_usage_errors(tmp_path, ca
     with pytest.raises(SystemExit):
         main(["eval", "policy", str(tmp_path)])
     assert capsys.readouterr().err.strip().endswith("it is not the folder of an `mg train` run")
+
+
+def test_eval_puck_rl_rows_figure_and_a_longer_budget_continues_the_runs(tmp_path, capsys):
+    path, out = tmp_path / "puck.json", tmp_path / "runs"
+    command = ["eval", "puck-rl", "--policies", "direct,cep", "--rewards", "r2", "--algos", "ppo", "--seeds", "1",
+               "--eval-episodes", "1", "--json", str(path), "--out", str(out)]  # fmt: skip
+    main([*command, "--timesteps", "600"])
+    rows = json.loads(path.read_text())["rows"]
+    assert [(row["policy"], row["timesteps"]) for row in rows] == [("direct", 600), ("cep", 600)]
+    assert set(rows[0]) == {"policy", "reward", "algo", "seed", "timesteps", "collisions_total", "final_success",
+                            "final_return", "wall_s"}  # fmt: skip
+    assert rows[1]["collisions_total"] == 0  # CEP: no table contact while exploring
+    assert (out / "puck_rl.png").stat().st_size > 10_000
+    main([*command, "--timesteps", "1200"])
+    rows = json.loads(path.read_text())["rows"]
+    assert [row["timesteps"] for row in rows] == [1200, 1200]
+    assert len(read_progress(out / "cep-r2-ppo-s0" / "progress.csv")) == 2  # one epoch of 600 steps, then the next

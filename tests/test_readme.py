@@ -36,3 +36,5 @@ def test_readme_examples_run_in_order_and_reach_their_goals(tmp_path, monkeypatc
     pour_episode = next(b for b in blocks if 'gym.make("mg/SE3Pour-v0"' in b)
     assert printed[pour_episode] == ["True", "4"]  # success, balls in the pot
     assert (tmp_path / "runs" / "sshape_field.pt").is_file()
+    puck_episode = next(b for b in blocks if "CEPVelocity(gym.make" in b)
+    assert printed[puck_episode] == ["0", "True"]  # no table contact, the mallet at the puck

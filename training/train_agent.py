@@ -20,6 +20,7 @@ defaults; `--hyperparameters JSON` overrides either.
 from __future__ import annotations
 
 import functools
+import importlib.util
 import json
 import os
 from dataclasses import asdict, dataclass, field
@@ -238,6 +239,8 @@ def train_agent(config: RunConfig, out: str | Path, resume: bool = False, progre
     out = Path(out)
     if config.algo not in ALGOS:
         raise UsageError(f"unknown --algo {config.algo!r}; choose from {list(ALGOS)}")
+    if config.algo == "torchrl-ppo" and importlib.util.find_spec("torchrl") is None:
+        raise UsageError("--algo torchrl-ppo needs torchrl: pip install 'mg[torchrl]' (pip install -e '.[torchrl]')")
     checkpoints = _Checkpoints(out)
     if resume:
         if not (out / "run.json").is_file():

@@ -139,3 +139,13 @@ def test_eval_puck_rl_rows_figure_and_a_longer_budget_continues_the_runs(tmp_pat
     rows = json.loads(path.read_text())["rows"]
     assert [row["timesteps"] for row in rows] == [1200, 1200]
     assert len(read_progress(out / "cep-r2-ppo-s0" / "progress.csv")) == 2  # one epoch of 600 steps, then the next
+
+
+def test_sb3_with_two_envs_in_subprocesses_counts_both_envs_steps(tmp_path):
+    out = tmp_path / "run"
+    main(["train", "mg/PuckHit-v0", "--algo", "ppo", "--wrapper", "direct-osc", "--envs", "2", "--timesteps", "600",
+          "--epoch-steps", "600", "--out", str(out)])  # fmt: skip
+    progress = read_progress(out / "progress.csv")
+    assert progress[-1]["timesteps"] == 600 and progress[-1]["episodes"] == 2  # 300 agent steps in each env
+    config = json.loads((out / "run.json").read_text())
+    assert config["envs"] == 2 and config["hyperparameters"]["n_steps"] == 600  # the thesis's 600 over both envs

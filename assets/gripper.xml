@@ -17,9 +17,14 @@
     stiff solref 0.005 / solimp 0.99 0.999 set every pad contact: with MuJoCo's default contact
     softness a held 0.1 kg cube creeps down the pads by ~2 mm/s, with these by ~0.1 mm/s.
   actuator "fingers": the one actuator, a position servo on finger_left_slide; ctrl is each
-    finger's opening in m (0 closes, 0.04 opens); kp 200 N/m, critically damped (dampratio 1),
-    force within ±40 N. Through the coupling each pad squeezes an object of width w with
-    kp (w/2 - ctrl) / 2: 2 N on a 4 cm object at ctrl 0.
+    finger's target opening in m (-0.01 closes: 1 cm past the pads' meeting, 0.04 opens);
+    kp 1000 N/m, critically damped (dampratio 1), force within ±40 N. Commanders move the
+    target at the fingers' 0.1 m/s velocity limit (ArmEnv's gripper group does): a jump of the
+    target from open to closed would slam them shut at ~1 m/s. Through the coupling each
+    pad squeezes an object of width w with kp (w/2 - ctrl) / 2: 5 N on the thinnest object
+    (a mug's 3 mm rim: its weight of 2.5 N held with friction 1.2 at both pads, and a shake's
+    inertia), 15 N on a 4 cm one. With kp 200 and a closed target of 0 a 7 mm rim got 0.36 N and
+    every mug slipped out.
   site "tcp": the tool centre point, midway between the pads' centres, 0.10 m from the flange,
     axes those of the flange (z the approach direction, y the closing direction).
   Fingers collide with the world; not with the palm (MuJoCo skips contacts between a body and
@@ -82,6 +87,6 @@
   </equality>
 
   <actuator>
-    <position name="fingers" joint="finger_left_slide" kp="200" dampratio="1" ctrlrange="0 0.04" forcerange="-40 40"/>
+    <position name="fingers" joint="finger_left_slide" kp="1000" dampratio="1" ctrlrange="-0.01 0.04" forcerange="-40 40"/>
   </actuator>
 </mujoco>

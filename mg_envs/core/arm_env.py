@@ -12,8 +12,10 @@ ManiSkill's combined controllers):
 - `"arm"` (`Robot.arm_joint_names`): one entry per joint, driven by computed torque (below);
 - `"gripper"` (`Robot.tool_joint_names`, with `tool_control="position"`): one entry, the
   target opening of the tool's position servo, -1 closed to +1 fully open (the servo's
-  ctrlrange); the servo's gain and force limit are its MJCF actuator's (`assets/gripper.xml`:
-  kp 200 N/m, 40 N). With `tool_control=None` a tool keeps the servo target it has.
+  ctrlrange), approached at the tool's velocity limit (the target moves by at most that speed
+  times the control step per step, as a real gripper's controller ramps it); the servo's gain
+  and force limit are its MJCF actuator's (`assets/gripper.xml`: kp 1000 N/m, 40 N). With
+  `tool_control=None` a tool keeps the servo target it has.
 
 Arm actions are joint accelerations (`control="acceleration"`, scaled by
 `max_joint_acceleration`) or joint velocities (`control="velocity"`, scaled by the robot's
@@ -131,6 +133,7 @@ class ArmEnv(gym.Env):
         self._motor_index = _fast_index(self.actuator_ids)
         self.tool_control = tool_control
         self._tool_servo = self._tool_servo_actuator() if tool_control else None
+        self._tool_speed = float(robot.velocity_limits[self.n_arm]) if tool_control else 0.0
         self.robot_geoms = self._robot_geoms()
         self._robot_geom_mask = self.geom_mask(self.robot_geoms)
         self._runaway_speed = DIVERGENCE_VELOCITY_FACTOR * robot.velocity_limits
@@ -309,9 +312,13 @@ class ArmEnv(gym.Env):
         return np.minimum(np.maximum(acc, bounds[1]), bounds[0])
 
     def _command_tool(self, action: float) -> None:
-        """The gripper's servo target: -1 its lowest ctrl (closed), +1 its highest (open)."""
+        """The gripper's servo target, towards -1 its lowest ctrl (closed), +1 its highest (open),
+        at the tool's velocity limit."""
         low, high = self.model.actuator_ctrlrange[self._tool_servo]
-        self.data.ctrl[self._tool_servo] = low + 0.5 * (action + 1.0) * (high - low)
+        wanted = low + 0.5 * (action + 1.0) * (high - low)
+        current = self.data.ctrl[self._tool_servo]
+        step = self._tool_speed * self.control_dt
+        self.data.ctrl[self._tool_servo] = current + np.clip(wanted - current, -step, step)
 
     def _apply_computed_torque(self) -> None:
         """tau = M a* + c - tau_passive on the robot's motors (after mj_step1), a* the

@@ -78,7 +78,7 @@ def pick_and_hold(close):
     finger_v = [model.jnt_dofadr[model.joint(n).id] for n in robot.tool_joint_names]
     tcp, box = model.site(robot.ee_frame).id, model.body("box").id
     data.qpos[arm_q], data.qpos[finger_q] = Q_GRASP, 0.04
-    data.ctrl[model.actuator("gripper_fingers").id] = 0.0 if close else 0.04
+    data.ctrl[model.actuator("gripper_fingers").id] = -0.01 if close else 0.04
     omega = 30.0
     log = []
     for step in range(int((CLOSE_S + LIFT_S + SWING_S + HOLD_S) / TIMESTEP)):

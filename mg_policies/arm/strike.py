@@ -27,6 +27,7 @@ import math
 import gymnasium as gym
 import numpy as np
 
+from mg_envs.puck_hit import scene
 from mg_policies.arm.osc import OperationalSpaceController
 
 HOVER = 0.08  # m above the strike point
@@ -54,8 +55,6 @@ class PuckStrike:
 
     def _targets(self, puck: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """(strike point, strike direction, strike speed) for the puck and target now."""
-        from mg_envs.puck_hit import scene
-
         way = (target - puck) * [1.0, 1.0, 0.0]
         direction = way / max(np.linalg.norm(way), 1e-9)
         point = puck - BACKOFF * direction

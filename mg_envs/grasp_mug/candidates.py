@@ -31,12 +31,14 @@ GRADIENT_STEP = 1e-6
 
 
 def sdf_normals(mug: MugShape, points: np.ndarray) -> np.ndarray:
-    """Unit gradients of the SDF at (N, 3) points, by central differences."""
+    """Unit gradients of the SDF at (N, 3) points, by central differences (nan where the
+    gradient vanishes: on the medial axis of a piece, where its faces tie)."""
     offsets = np.eye(3) * GRADIENT_STEP
     gradient = np.stack(
         [(mug.sdf(points + offset) - mug.sdf(points - offset)) / (2 * GRADIENT_STEP) for offset in offsets], -1
     )
-    return gradient / np.linalg.norm(gradient, axis=-1, keepdims=True)
+    norm = np.linalg.norm(gradient, axis=-1, keepdims=True)
+    return np.divide(gradient, norm, out=np.full_like(gradient, np.nan), where=norm > 0)
 
 
 def surface_points(mug: MugShape, count: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -46,8 +48,11 @@ def surface_points(mug: MugShape, count: int, rng: np.random.Generator) -> tuple
     points = center + rng.uniform(-1.0, 1.0, (count, 3)) * [reach, reach, mug.height / 2 + 0.01]
     for _ in range(4):
         points = points - mug.sdf(points)[:, None] * sdf_normals(mug, points)
+        points = points[np.isfinite(points).all(axis=1)]
     points = points[np.abs(mug.sdf(points)) < 1e-6]  # inside, the union's SDF is a bound: a few do not land
-    return points, sdf_normals(mug, points)
+    normals = sdf_normals(mug, points)
+    finite = np.isfinite(normals).all(axis=1)
+    return points[finite], normals[finite]
 
 
 def closing_exits(mug: MugShape, points: np.ndarray, normals: np.ndarray, max_width: float) -> np.ndarray:

@@ -135,6 +135,18 @@ def cmd_bench_cep(args: argparse.Namespace) -> None:
         report("bench cep ablation", table, meta, args.json and args.json.replace(".json", "_ablation.json"))
 
 
+def cmd_bench_grasp_sampling(args: argparse.Namespace) -> None:
+    from training.arguments import positive_int_list
+    from training.bench_grasp import bench_grasp_sampling
+    from training.report import report, run_metadata
+
+    grasps = positive_int_list(args.grasps, "--grasps")
+    devices = [args.device] if args.device else ["cpu"]
+    meta = run_metadata(None, threads=args.threads, rounds=args.rounds, model="a fresh GraspDiF (default architecture)")
+    rows = bench_grasp_sampling(grasps, devices, rounds=args.rounds, threads=args.threads)
+    report("bench grasp-sampling", rows, meta, args.json)
+
+
 def cmd_bench_iflow(args: argparse.Namespace) -> None:
     from training.arguments import parse_list, positive_int_list
     from training.bench_iflow import CHARTS, MODELS, bench_iflow
@@ -498,6 +510,14 @@ def build_parser() -> argparse.ArgumentParser:
     iflow_bench.add_argument("--rounds", type=positive_int, default=5, help="timed turns per setting (default 5)")
     iflow_bench.add_argument("--json", default=None, metavar="PATH", help="write the result document here")
     iflow_bench.set_defaults(run=cmd_bench_iflow)
+
+    grasp_bench = targets.add_parser("grasp-sampling", help="seconds to sample grasps for one mug from SE(3)-DiF")
+    grasp_bench.add_argument("--grasps", default="200", help="grasps per run (default 200)")
+    grasp_bench.add_argument("--device", type=torch_device, default=None, help="torch device (default cpu; cuda)")
+    grasp_bench.add_argument("--threads", type=positive_int, default=1, help="torch CPU threads (default 1)")
+    grasp_bench.add_argument("--rounds", type=positive_int, default=3, help="timed runs per setting (default 3)")
+    grasp_bench.add_argument("--json", default=None, metavar="PATH", help="write the result document here")
+    grasp_bench.set_defaults(run=cmd_bench_grasp_sampling)
 
     from training.runner import add_job_arguments, add_runner_arguments
 

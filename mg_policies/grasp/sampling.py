@@ -18,12 +18,14 @@ from mg_policies.grasp.model import GraspDiF
 START_SPREAD = 0.15  # m: the start poses' positions, N(0, spread² I) around the object's frame
 
 
-def random_poses(count: int, generator: torch.Generator | None = None, center=(0.0, 0.0, 0.05)) -> torch.Tensor:
-    """(count, 4, 4) float64 poses: uniform rotations, positions around `center`."""
-    poses = se3.identity((count,))
-    poses[:, :3, :3] = so3.random((count,), generator=generator)
-    noise = torch.randn((count, 3), generator=generator, dtype=torch.float64)
-    poses[:, :3, 3] = torch.as_tensor(center, dtype=torch.float64) + START_SPREAD * noise
+def random_poses(
+    count: int, generator: torch.Generator | None = None, center=(0.0, 0.0, 0.05), device=None
+) -> torch.Tensor:
+    """(count, 4, 4) float64 poses on `device`: uniform rotations, positions around `center`."""
+    poses = se3.identity((count,), device=device)
+    poses[:, :3, :3] = so3.random((count,), generator=generator, device=device)
+    noise = torch.randn((count, 3), generator=generator, dtype=torch.float64, device=device)
+    poses[:, :3, 3] = torch.as_tensor(center, dtype=torch.float64, device=device) + START_SPREAD * noise
     return poses
 
 
@@ -35,10 +37,12 @@ def sample_grasps(
     generator: torch.Generator | None = None,
     start: torch.Tensor | None = None,
 ) -> torch.Tensor:
-    """`count` palm poses (count, 4, 4), float64, sampled for object `object_index`."""
-    dtype = next(model.parameters()).dtype
-    objects = torch.full((count,), object_index, dtype=torch.long)
-    start = random_poses(count, generator) if start is None else start.to(torch.float64)
+    """`count` palm poses (count, 4, 4), float64, sampled for object `object_index` on the model's
+    device (`generator` must live there too)."""
+    parameter = next(model.parameters())
+    dtype, device = parameter.dtype, parameter.device
+    objects = torch.full((count,), object_index, dtype=torch.long, device=device)
+    start = random_poses(count, generator, device=device) if start is None else start.to(device, torch.float64)
 
     def energy(H: torch.Tensor, phase: float) -> torch.Tensor:
         return model.energy(H.to(dtype), objects, phase).to(torch.float64)

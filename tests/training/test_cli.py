@@ -310,3 +310,10 @@ def test_bench_iflow_rows_per_chart_model_and_batch(tmp_path):
     ]
     for row in rows:
         assert row["queries_per_s"] == pytest.approx(row["batch"] / (row["median_us"] * 1e-6))
+
+
+def test_bench_grasp_sampling_rows(tmp_path):
+    main(["bench", "grasp-sampling", "--grasps", "4,8", "--rounds", "1", "--json", str(tmp_path / "grasp.json")])
+    rows = read(tmp_path / "grasp.json")
+    assert [(row["grasps"], row["steps"], row["device"]) for row in rows] == [(4, 120, "cpu"), (8, 120, "cpu")]
+    assert all(row["seconds"] > 0 for row in rows)

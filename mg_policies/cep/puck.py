@@ -11,10 +11,12 @@ horizon dt (Eq. A.28), with x the mallet tip and J its linear Jacobian:
 - **puck attractor**: the target-position leaf (Eqs. A.29-A.33) to the puck's centre raised to
   `attractor_height` above the table, −m_p ||x' − x_p||². With ψ and the attractor alone the
   tip settles at ẋ = ψ − k (x − x_p), k = m_p dt / (2 m_ψ) (`PuckEnergies.attractor_gain`);
-- **table avoidance**: a hard (uniform) energy per body point above the table's footprint
-  (the arm's collision spheres and points along the mallet), its next height at least
-  table + radius + margin (the obstacle leaf, Eqs. A.40-A.46, with the table's plane as the
-  obstacle: distance = height, direction = the table's normal);
+- **table avoidance**: a hard (uniform) energy per body point (the arm's collision spheres and
+  points along the mallet), its next distance to the table's box at least radius + margin (the
+  obstacle leaf, Eqs. A.40-A.46, with the box as the obstacle: distance and direction from its
+  nearest point; above the table that is the height over its top and the vertical). Bounding
+  only the height of points over the table's footprint let the mallet dive below the top
+  beside the table and strike its side (a SAC run of `mg eval puck-rl`, r3, found it);
 - joint limits (Eqs. A.47-A.49) and a small joint-velocity damping (Eqs. A.50-A.52).
 """
 
@@ -72,21 +74,32 @@ class TipState:
     position: np.ndarray  # (3,)
     velocity: np.ndarray  # (3,)
     jacobian: np.ndarray  # (3, n) linear rows
-    heights: np.ndarray  # (P,) of the points above the table's footprint
-    height_rates: np.ndarray  # (P,)
-    height_rows: np.ndarray  # (P, n): a -> the points' vertical acceleration
-    clearances: np.ndarray  # (P,) least height of each point (table + radius + margin)
+    distances: np.ndarray  # (P,) of the points to the table
+    distance_rates: np.ndarray  # (P,)
+    distance_rows: np.ndarray  # (P, n): a -> the points' acceleration away from the table
+    clearances: np.ndarray  # (P,) least distance of each point (radius + margin)
 
 
-def _over_table(points: np.ndarray, radii: np.ndarray) -> np.ndarray:
-    """Which points (P, 3) lie over the table's footprint, grown by their radius."""
-    reach = np.asarray(scene.TABLE_HALF) + radii[:, None]
-    return np.all(np.abs(points[:, :2] - np.asarray(scene.TABLE_CENTER)) <= reach, axis=1)
+TABLE_BOX_CENTER = np.array([*scene.TABLE_CENTER, scene.TABLE_TOP / 2])
+TABLE_BOX_HALF = np.array([*scene.TABLE_HALF, scene.TABLE_TOP / 2])
+
+
+def table_distance(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(signed distance (P,), unit direction away from the table (P, 3)) of points (P, 3) to the
+    table's box: from its nearest point outside it, along the nearest face's normal inside."""
+    local = points - TABLE_BOX_CENTER
+    q = np.abs(local) - TABLE_BOX_HALF
+    outside = np.maximum(q, 0.0)
+    norm = np.linalg.norm(outside, axis=1)
+    sign = np.where(local < 0, -1.0, 1.0)
+    face = np.eye(3)[np.argmax(q, axis=1)] * sign
+    direction = np.where(norm[:, None] > 0, sign * outside / np.maximum(norm, 1e-12)[:, None], face)
+    return norm + np.minimum(q.max(axis=1), 0.0), direction
 
 
 def tip_state(robot: Robot, tip_offset: np.ndarray, q: np.ndarray, qdot: np.ndarray, margin: float) -> TipState:
     """The tip's kinematics and the table-clearance points (the arm's collision spheres and
-    `MALLET_POINTS`), by pinocchio, in one pass."""
+    `MALLET_POINTS`) with their distances to the table, by pinocchio, in one pass."""
     kinematics = robot.kinematics(q)
     rotation, flange = kinematics.ee_pose[:3, :3], kinematics.ee_pose[:3, 3]
     linear, angular = kinematics.ee_jacobian[:3], kinematics.ee_jacobian[3:]
@@ -97,17 +110,17 @@ def tip_state(robot: Robot, tip_offset: np.ndarray, q: np.ndarray, qdot: np.ndar
     points = np.concatenate([kinematics.sphere_centers, flange + mallet_levers])
     jacobians = np.concatenate([kinematics.sphere_jacobians, mallet_jacobians])
     radii = np.concatenate([robot.spheres.radii, np.full(len(MALLET_POINTS), scene.MALLET_RADIUS)])
-    over = _over_table(points, radii)
-    height_rows = jacobians[over, 2]
+    distances, directions = table_distance(points)
+    rows = np.einsum("pi,pin->pn", directions, jacobians)
     tip_jacobian = mallet_jacobians[-1]
     return TipState(
         position=flange + mallet_levers[-1],
         velocity=tip_jacobian @ qdot,
         jacobian=tip_jacobian,
-        heights=points[over, 2],
-        height_rates=height_rows @ qdot,
-        height_rows=height_rows,
-        clearances=scene.TABLE_TOP + radii[over] + margin,
+        distances=distances,
+        distance_rates=rows @ qdot,
+        distance_rows=rows,
+        clearances=radii + margin,
     )
 
 
@@ -159,7 +172,7 @@ class PuckCEPController:
             leaves.joint_velocity(qdot, e.velocity_metric, dt),
         ]
         bounds = [
-            leaves.obstacle_avoidance(tip.heights, tip.height_rates, tip.clearances, tip.height_rows, dt),
+            leaves.obstacle_avoidance(tip.distances, tip.distance_rates, tip.clearances, tip.distance_rows, dt),
             leaves.joint_limits(q, qdot, self.robot.q_lower, self.robot.q_upper, dt),
         ]
         return quadratic, bounds
@@ -182,7 +195,8 @@ class GuidingVelocityCEP:
     """The guiding policy π_g of residual control (Eq. 4.37): a CEP over the tip's velocity v
     with the puck attractor, −||v − k (x̂_p − x)||² (x̂_p the attractor point truncated to the
     α-ball around x, Eq. A.33, k `PuckEnergies.attractor_gain`), and the table's hard energy on
-    the mallet tip, its next height x_z + dt v_z at least its clearance; v within ±`max_speed`.
+    the mallet tip, its next distance to the table d + dt u·v at least its clearance (u the
+    direction away from the table); v within ±`max_speed`.
 
     Residual control adds the agent's ψ to this v: the table energy shapes only π_g's share of
     the motion, which is the baseline's point.
@@ -203,10 +217,11 @@ class GuidingVelocityCEP:
         """π_g's tip velocity (m/s) for the tip at `tip` and the puck at `puck`."""
         e = self.energies
         goal = leaves.truncated_target(tip, attractor_point(puck, e.attractor_height), e.attractor_alpha)
-        clearance = scene.TABLE_TOP + scene.MALLET_RADIUS + e.table_margin
+        distance, direction = table_distance(np.asarray(tip, dtype=float)[None])
+        lower = (scene.MALLET_RADIUS + e.table_margin - distance) / e.horizon
         energy = ComposedEnergy(
             [QuadraticLeaf(np.eye(3), e.attractor_gain * (goal - tip), 1.0)],
-            [BoundLeaf(np.array([[0.0, 0.0, 1.0]]), np.array([(clearance - tip[2]) / e.horizon]), np.array([np.inf]))],
+            [BoundLeaf(direction, lower, np.array([np.inf]))],
             device=None,
         )
         bound = np.full(3, self.max_speed)

@@ -66,9 +66,29 @@ def test_the_clearance_points_and_their_jacobians_agree_with_finite_differences(
     np.testing.assert_allclose(state.position, (robot.fk(q) @ env.tip_offset)[:3, 3], atol=1e-12)
     eps = 1e-6
     later = tip_state(robot, env.tip_offset, q + eps * qdot, qdot, 0.0)
-    assert len(later.heights) == len(state.heights) > 2
-    np.testing.assert_allclose((later.heights - state.heights) / eps, state.height_rates, atol=1e-5)
+    np.testing.assert_allclose((later.distances - state.distances) / eps, state.distance_rates, atol=1e-5)
+    above = state.distances[-1]  # the tip, over the table: its height over the top, less its margin
+    assert above == pytest.approx(state.position[2] - scene.TABLE_TOP)
     np.testing.assert_allclose((later.position - state.position) / eps, state.velocity, atol=1e-5)
+
+
+def test_cep_keeps_the_mallet_off_the_tables_side_and_top_wherever_the_agent_drives_it():
+    """Bounding only the height over the table's footprint let the mallet dive beside the table
+    and strike its side (57 contact steps for these actions)."""
+    for actions in ([(-1, 0, -1)] * 60 + [(1, 0, 0)] * 60, [(0, 1, -1)] * 60 + [(0, -1, 0)] * 60):
+        contacts, _, _ = run(CEPVelocity(gym.make("mg/PuckHit-v0")), np.array(actions, np.float32))
+        assert contacts == 0
+
+
+def test_the_table_distance_is_the_boxs():
+    from mg_policies.cep.puck import TABLE_BOX_CENTER, TABLE_BOX_HALF, table_distance
+
+    above = TABLE_BOX_CENTER + [0.1, 0.0, TABLE_BOX_HALF[2] + 0.05]
+    beside = TABLE_BOX_CENTER - [TABLE_BOX_HALF[0] + 0.03, 0.0, 0.0]
+    corner = TABLE_BOX_CENTER + TABLE_BOX_HALF + [0.03, 0.04, 0.0]
+    distance, direction = table_distance(np.array([above, beside, corner]))
+    np.testing.assert_allclose(distance, [0.05, 0.03, 0.05])
+    np.testing.assert_allclose(direction, [[0, 0, 1], [-1, 0, 0], [0.6, 0.8, 0]])
 
 
 def test_the_guide_heads_for_the_puck_and_never_down_through_the_table():

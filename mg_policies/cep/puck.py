@@ -34,7 +34,10 @@ from mg_policies.cep import leaves
 from mg_policies.cep.composition import ComposedEnergy
 from mg_policies.common.sampling import OptimiserConfig, optimise
 
-MALLET_POINTS = (0.5, 1.0)  # fractions of the mallet's axis, from the flange to the tip, that must clear the table
+# fractions of the mallet's axis, from the flange to the tip, whose spheres (the mallet's radius)
+# must clear the table: 2 cm apart, so that with the margin they cover the capsule between them
+# (with only the middle and the tip, the mallet's side between them struck the table's edge)
+MALLET_POINTS = tuple(np.linspace(0.25, 1.0, 7))
 
 
 @dataclass(frozen=True)

@@ -80,6 +80,20 @@ def test_cep_keeps_the_mallet_off_the_tables_side_and_top_wherever_the_agent_dri
         assert contacts == 0
 
 
+def test_the_mallets_points_with_the_margin_cover_its_capsule():
+    """With only its middle and tip the mallet's side between them struck the table's edge."""
+    from mg_policies.cep.puck import MALLET_POINTS
+
+    length = scene.MALLET_LENGTH - scene.MALLET_RADIUS  # the flange to the tip
+    centres = np.array(MALLET_POINTS) * length
+    reach = scene.MALLET_RADIUS + PuckEnergies().table_margin
+    # the capsule's surface from the first point to the tip: radius r around the axis
+    along = np.linspace(centres[0], length, 400)
+    gaps = np.min(np.hypot(along[:, None] - centres[None, :], scene.MALLET_RADIUS), axis=1)
+    assert gaps.max() <= reach
+    assert centres[0] <= 0.051 + 0.045 - scene.FLANGE_Z  # the first point inside link 7's flange sphere reach
+
+
 def test_the_table_distance_is_the_boxs():
     from mg_policies.cep.puck import TABLE_BOX_CENTER, TABLE_BOX_HALF, table_distance
 

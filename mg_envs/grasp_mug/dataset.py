@@ -12,6 +12,7 @@ family, the candidates and the grasp test), so editing any of them regenerates t
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import sys
 from concurrent.futures import ProcessPoolExecutor
@@ -59,27 +60,18 @@ def verified_grasps(shape: MugShape, count: int, stream: np.random.SeedSequence)
     return poses, np.array([checker.check(pose).success for pose in poses])
 
 
-def _mug_job(job: tuple[int, int, int, int]) -> tuple[np.ndarray, np.ndarray]:
-    index, count, grasps, seed = job
-    shape = mug_family(count, seed)[index]
-    return verified_grasps(shape, grasps, np.random.SeedSequence(seed).spawn(count)[index].spawn(1)[0])
+def _mug_job(job: tuple[MugShape, int, np.random.SeedSequence]) -> tuple[np.ndarray, np.ndarray]:
+    return verified_grasps(*job)
 
 
 def _generate(count: int, grasps: int, seed: int, workers: int, progress: bool) -> dict[str, np.ndarray]:
-    jobs = [(index, count, grasps, seed) for index in range(count)]
-    bar = tqdm(total=count, desc="grasp dataset", unit="mug", disable=not progress)
-    if workers == 1:
-        results = []
-        for job in jobs:
-            results.append(_mug_job(job))
-            bar.update(1)
-    else:
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            results = []
-            for result in pool.map(_mug_job, jobs):
-                results.append(result)
-                bar.update(1)
-    bar.close()
+    # mug i's grasps come from a child of its shape's stream, so they do not depend on `count`
+    streams = [stream.spawn(1)[0] for stream in np.random.SeedSequence(seed).spawn(count)]
+    jobs = list(zip(mug_family(count, seed), [grasps] * count, streams))
+    spawn = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(workers, mp_context=spawn) if workers > 1 else contextlib.nullcontext() as pool:
+        mapped = pool.map(_mug_job, jobs) if pool is not None else map(_mug_job, jobs)
+        results = list(tqdm(mapped, total=count, desc="grasp dataset", unit="mug", disable=not progress))
     return {"poses": np.stack([r[0] for r in results]), "success": np.stack([r[1] for r in results])}
 
 

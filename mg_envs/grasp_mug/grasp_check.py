@@ -124,16 +124,16 @@ class GraspChecker:
         for address in self._fingers:
             data.qpos[address] = OPEN
         data.ctrl[:] = OPEN
-        quat = np.zeros(4)
-        mujoco.mju_mat2Quat(quat, np.ascontiguousarray(pose[:3, :3]).ravel())
+        quat = self._set_palm(pose)
         data.qpos[self._palm_qpos : self._palm_qpos + 7] = [*pose[:3, 3], *quat]
-        self._set_palm(pose)
 
-    def _set_palm(self, pose: np.ndarray) -> None:
+    def _set_palm(self, pose: np.ndarray) -> np.ndarray:
+        """Move the palm's mocap target to `pose`; returns its quaternion."""
         quat = np.zeros(4)
         mujoco.mju_mat2Quat(quat, np.ascontiguousarray(pose[:3, :3]).ravel())
         self.data.mocap_pos[self._mocap] = pose[:3, 3]
         self.data.mocap_quat[self._mocap] = quat
+        return quat
 
     def _run(self, seconds: float, palm_at=None) -> None:
         steps = int(round(seconds / TIMESTEP))

@@ -32,6 +32,16 @@ class ReachProblem:
     control_dt: float
 
 
+def acceleration_box(
+    robot: Robot, max_acceleration: np.ndarray, qdot: np.ndarray, control_dt: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The admissible joint accelerations: within ±max_acceleration, and keeping the next
+    velocity within the robot's velocity limits (as the env enforces)."""
+    vlim = robot.velocity_limits
+    lower = np.maximum(-max_acceleration, (-vlim - qdot) / control_dt)
+    return lower, np.minimum(max_acceleration, (vlim - qdot) / control_dt)
+
+
 class ReachController:
     """What the CEP, RMP and APF reaching controllers share: the scene, the limits, the box.
     `target_position` may be changed between steps (e.g. by `CEPAction`)."""
@@ -50,11 +60,8 @@ class ReachController:
         self.max_acceleration = np.broadcast_to(np.asarray(problem.max_acceleration, dtype=float), (robot.nv,)).copy()
 
     def acceleration_box(self, qdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The admissible joint accelerations: within the bound, and keeping the next
-        velocity within the velocity limits (as the env enforces)."""
-        vlim = self.robot.velocity_limits
-        lower = np.maximum(-self.max_acceleration, (-vlim - qdot) / self.control_dt)
-        return lower, np.minimum(self.max_acceleration, (vlim - qdot) / self.control_dt)
+        """`acceleration_box` of this controller's robot, bound and control period."""
+        return acceleration_box(self.robot, self.max_acceleration, qdot, self.control_dt)
 
     def into_box(self, acceleration: np.ndarray, qdot: np.ndarray) -> np.ndarray:
         """`acceleration` in the admissible box: scaled down as a whole (direction kept) until

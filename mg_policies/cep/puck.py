@@ -30,6 +30,7 @@ import torch
 from mg_envs.puck_hit import scene
 from mg_envs.robots import Robot
 from mg_policies.arm.experts import BoundLeaf, QuadraticLeaf
+from mg_policies.arm.reach import acceleration_box
 from mg_policies.cep import leaves
 from mg_policies.cep.composition import ComposedEnergy
 from mg_policies.common.sampling import OptimiserConfig, optimise
@@ -180,17 +181,12 @@ class PuckCEPController:
         ]
         return quadratic, bounds
 
-    def acceleration_box(self, qdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Admissible joint accelerations: within the bound, the next velocity within the limits."""
-        vlim = self.robot.velocity_limits
-        lower = np.maximum(-self.max_acceleration, (-vlim - qdot) / self.control_dt)
-        return lower, np.minimum(self.max_acceleration, (vlim - qdot) / self.control_dt)
-
     def joint_acceleration(self, q: np.ndarray, qdot: np.ndarray, puck: np.ndarray, psi: np.ndarray) -> np.ndarray:
         """The CEP action (rad/s²) at (q, q̇), the puck at `puck`, for the desired tip velocity ψ."""
         q, qdot = np.asarray(q, dtype=float), np.asarray(qdot, dtype=float)
         energy = ComposedEnergy(*self.leaves(q, qdot, puck, psi), device=None)
-        best, _ = optimise(energy.score, *self.acceleration_box(qdot), self.optimiser, self.generator)
+        box = acceleration_box(self.robot, self.max_acceleration, qdot, self.control_dt)
+        best, _ = optimise(energy.score, *box, self.optimiser, self.generator)
         return best
 
 

@@ -53,9 +53,11 @@ class AnnealedSchedule:
             raise ValueError("alpha, fit_step and eps must be positive and noise_std >= 0")
 
     @staticmethod
-    def sigma(phase: float) -> float:
-        """σ(phase) = sqrt((0.5^(2 phase) - 1) / (2 ln 0.5)): the std of the noise at that phase."""
-        return math.sqrt((0.5 ** (2 * phase) - 1.0) / (2.0 * math.log(0.5)))
+    def sigma(phase: float | torch.Tensor) -> float | torch.Tensor:
+        """σ(phase) = sqrt((0.5^(2 phase) - 1) / (2 ln 0.5)): the std of the noise at that phase
+        (a float, or element-wise for a tensor of phases)."""
+        variance = (0.5 ** (2 * phase) - 1.0) / (2.0 * math.log(0.5))
+        return torch.sqrt(variance) if isinstance(variance, torch.Tensor) else math.sqrt(variance)
 
     def steps(self) -> Iterator[tuple[float, float, float]]:
         """(phase, step c, noise std) of every step in order."""

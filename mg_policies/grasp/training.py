@@ -50,7 +50,7 @@ def dsm_loss(model: GraspDiF, H: torch.Tensor, objects: torch.Tensor, generator:
     """The σ²-weighted DSM loss (Eq. 5.5) of float64 grasps H (B, 4, 4) of `objects` (B,)."""
     schedule = AnnealedSchedule()
     phase = schedule.eps + (1 - schedule.eps) * torch.rand(len(H), generator=generator, dtype=torch.float64)
-    sigma = torch.sqrt((0.5 ** (2 * phase) - 1.0) / (2.0 * np.log(0.5)))
+    sigma = schedule.sigma(phase)
     H_hat, _ = perturb(H, sigma, generator)
     target = gaussian_score(H_hat, H, sigma).float()
     dtype = next(model.parameters()).dtype

@@ -36,7 +36,7 @@ def bench_grasp_sampling(
                 if device.startswith("cuda"):
                     torch.cuda.synchronize()
                 start = time.perf_counter()
-                sample_grasps(on_device, 0, count, schedule, generator)
+                sample_grasps(on_device, on_device.code(0), count, schedule, generator)
                 if device.startswith("cuda"):
                     torch.cuda.synchronize()
                 if turn:  # the first is a warm-up

@@ -329,6 +329,69 @@ def cmd_train_iflow(args: argparse.Namespace) -> None:
     print(f"goal: {config['goal']}")
 
 
+def cmd_train_grasp_dif(args: argparse.Namespace) -> None:
+    from mg_policies.grasp.training import TrainSettings
+    from training.train_grasp import train_grasp_dif_run
+
+    settings = TrainSettings(
+        iterations=args.iterations, batch_grasps=args.batch, learning_rate=args.learning_rate, seed=args.seed
+    )
+    dataset = {"count": args.mugs, "grasps_per_mug": args.grasps_per_mug, "seed": args.data_seed}
+    try:
+        info = train_grasp_dif_run(
+            args.out, dataset, settings, args.hidden, args.resume, args.workers, args.checkpoint_every
+        )
+    except KeyboardInterrupt:
+        sys.exit(f"interrupted; the last checkpoint is in {args.out}: add --resume to the same command to continue")
+    print(
+        f"{info['iteration']} iterations in {info['seconds']:.0f} s: DSM loss {info['dsm_last']:.3g}, "
+        f"SDF RMSE {100 * info['sdf_last'] ** 0.5:.2f} cm; wrote {args.out}/grasp_dif.pt"
+    )
+
+
+def cmd_eval_grasp(args: argparse.Namespace) -> None:
+    from pathlib import Path
+
+    from mg_policies.common.checkpoints import CheckpointError
+    from mg_policies.grasp.checkpoint import load_grasp_dif, shipped_checkpoint
+    from training.arguments import parse_list
+    from training.eval_grasp import (
+        MODELS,
+        grasp_jobs,
+        per_mug,
+        plot_grasp_results,
+        plot_grasp_samples,
+        summarise,
+        test_grasps,
+    )
+    from training.report import report, run_metadata
+    from training.runner import run_jobs, runner_kwargs
+
+    models = parse_list(args.models, MODELS, "models")
+    try:
+        checkpoint = args.checkpoint or shipped_checkpoint()
+        dif, info, _ = load_grasp_dif(checkpoint)
+    except (FileNotFoundError, CheckpointError) as error:
+        raise UsageError(str(error)) from None
+    out = Path(args.out or (Path(args.json).with_suffix("") if args.json else "runs/grasp"))
+    jobs, _ = grasp_jobs(
+        dif, info, models, args.objects, args.grasps_per_object, args.seed, out, args.baseline_iterations, args.workers
+    )
+    tested = run_jobs(test_grasps, jobs, desc="grasp tests", unit="mug", **runner_kwargs(args))
+    values = per_mug(tested, models)
+    rows = summarise(values, args.objects, args.grasps_per_object)
+    meta = run_metadata(
+        args.seed, checkpoint=str(checkpoint), dataset=info["dataset"], out=str(out),
+        baseline_iterations=args.baseline_iterations, per_mug=values,
+    )  # fmt: skip
+    report("eval grasp", rows, meta, args.json)
+    plot_grasp_results(values, args.objects, out / "grasp_results.png")
+    if "dif" in models:
+        first = next(i for i, job in enumerate(jobs) if job.model == "dif")
+        plot_grasp_samples(jobs[first].shape, jobs[first].poses, tested[first]["success"], out / "grasp_samples.png")
+    print(f"wrote {out}/grasp_results.png, {out}/grasp_samples.png and the baselines in {out}/baselines.pt")
+
+
 def cmd_train_agent(args: argparse.Namespace) -> None:
     from training.arguments import json_object
     from training.train_agent import RunConfig, train_agent
@@ -554,6 +617,23 @@ def build_parser() -> argparse.ArgumentParser:
     iflow.add_argument("--out", required=True, help="the checkpoint to write (.pt)")
     iflow.set_defaults(run=cmd_train_iflow)
 
+    grasp = trainers.add_parser("grasp-dif", help="SE(3)-DiF, the diffusion grasp energy, on the procedural mugs")
+    grasp.add_argument("--out", required=True, help="the run's folder: grasp_dif.pt is written there")
+    grasp.add_argument(
+        "--mugs", type=positive_int, default=40, help="mugs in the dataset (default 40; 1 in 5 held out)"
+    )
+    grasp.add_argument("--grasps-per-mug", type=positive_int, default=200, help="tested grasps per mug (default 200)")
+    grasp.add_argument("--data-seed", type=seed_int, default=0, help="the dataset's seed (default 0)")
+    grasp.add_argument("--iterations", type=positive_int, default=20000, help="training iterations (default 20000)")
+    grasp.add_argument("--batch", type=positive_int, default=128, help="grasps per iteration (default 128)")
+    grasp.add_argument("--learning-rate", type=positive_float, default=1e-3, help="Adam's, cosine-annealed")
+    grasp.add_argument("--hidden", type=positive_int, default=128, help="the networks' width (default 128)")
+    grasp.add_argument("--seed", type=seed_int, default=0, help="weights and batches (default 0)")
+    grasp.add_argument("--workers", type=positive_int, default=1, help="processes generating the dataset")
+    grasp.add_argument("--checkpoint-every", type=positive_int, default=500, help="iterations between checkpoints")
+    grasp.add_argument("--resume", action="store_true", help="continue the run in --out up to --iterations")
+    grasp.set_defaults(run=cmd_train_grasp_dif)
+
     evaluate = commands.add_parser("eval", help="experiments")
     experiments = evaluate.add_subparsers(dest="experiment", required=True)
     cage = experiments.add_parser("cage", help="reaching through clutter: CEP, RMP, APF (thesis Tables 4.2, 4.3)")
@@ -637,6 +717,22 @@ def build_parser() -> argparse.ArgumentParser:
     puck.add_argument("--out", default=None, help="the runs and the figure (default: the JSON path without .json)")
     add_job_arguments(puck)
     puck.set_defaults(run=cmd_eval_puck_rl)
+
+    grasp_eval = experiments.add_parser(
+        "grasp", help="SE(3)-DiF against VAE, VAE+Refine and classifier grasps on held-out mugs (thesis Fig. 5.4)"
+    )
+    grasp_eval.add_argument(
+        "--models", default="dif,vae,vae-refine,classifier", help="comma-separated (default all four)"
+    )
+    grasp_eval.add_argument("--objects", choices=("held-out", "train"), default="held-out", help="which mugs")
+    grasp_eval.add_argument("--grasps-per-object", type=positive_int, default=200, help="samples per mug and model")
+    grasp_eval.add_argument("--checkpoint", default=None, help="an mg train grasp-dif checkpoint (default the shipped)")
+    grasp_eval.add_argument("--out", default=None, help="figures and baselines (default runs/grasp, or --json's stem)")
+    grasp_eval.add_argument(
+        "--baseline-iterations", type=positive_int, default=5000, help="training iterations of each baseline"
+    )
+    add_job_arguments(grasp_eval)
+    grasp_eval.set_defaults(run=cmd_eval_grasp)
 
     policy = experiments.add_parser("policy", help="reload an agent trained by mg train and run it")
     policy.add_argument("folder", metavar="DIR", help="the run's folder (mg train's --out)")

@@ -59,6 +59,11 @@ class AnnealedSchedule:
         variance = (0.5 ** (2 * phase) - 1.0) / (2.0 * math.log(0.5))
         return torch.sqrt(variance) if isinstance(variance, torch.Tensor) else math.sqrt(variance)
 
+    @staticmethod
+    def phase(sigma: torch.Tensor) -> torch.Tensor:
+        """The inverse of `sigma`: phase = ln(1 + 2 ln(0.5) σ²) / ln(0.25), element-wise."""
+        return torch.log1p(2.0 * math.log(0.5) * sigma**2) / math.log(0.25)
+
     def steps(self) -> Iterator[tuple[float, float, float]]:
         """(phase, step c, noise std) of every step in order."""
         sigma_end = self.sigma(self.eps)

@@ -10,6 +10,12 @@ Gaussian, with ε = Log(H⁻¹ Ĥ),
 
 so the target of Eq. 5.5 is D log q / DĤ = −Ad(Ĥ⁻¹)ᵀ J_r⁻ᵀ(ε) ε / σ² (`gaussian_score`); the
 tests check it against autograd through Log.
+
+The diffusion runs in *diffusion coordinates*: the pose's translation in units of
+`LENGTH_UNIT` = 1/8 m, the authors' scale (their dataset multiplies metres by 8). The tangent's
+translation and rotation then share one noise schedule sensibly: σ from 0.03 to 0.74 is 4 mm to
+9 cm of translation beside 0.03 to 0.74 rad of rotation (in metres the finest level would be
+3 cm, too coarse to place a 7 cm-wide jaw). `to_diffusion` and `to_metres` convert.
 """
 
 from __future__ import annotations
@@ -17,6 +23,23 @@ from __future__ import annotations
 import torch
 
 from mg_envs.lie import se3
+
+LENGTH_UNIT = 0.125  # m: one unit of translation in diffusion coordinates (module docstring)
+
+
+def to_diffusion(H: torch.Tensor) -> torch.Tensor:
+    """Poses (..., 4, 4) in metres -> diffusion coordinates (translation / LENGTH_UNIT)."""
+    scaled = H.clone()
+    scaled[..., :3, 3] = H[..., :3, 3] / LENGTH_UNIT
+    return scaled
+
+
+def to_metres(H: torch.Tensor) -> torch.Tensor:
+    """Poses (..., 4, 4) in diffusion coordinates -> metres; differentiable (the score of a
+    metre-pose energy in diffusion coordinates is taken through it)."""
+    scale = torch.ones(H.shape[-2:], dtype=H.dtype, device=H.device)
+    scale[:3, 3] = LENGTH_UNIT
+    return H * scale
 
 
 def perturb(H: torch.Tensor, sigma: torch.Tensor, generator: torch.Generator | None = None):

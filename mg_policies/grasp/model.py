@@ -1,17 +1,22 @@
 """SE(3)-DiF, the grasp energy model (thesis Sec. 5.3.2, Fig. 5.3).
 
 For a palm pose H (the arm's flange frame of `assets/gripper.xml`, in the object's frame), an
-object index m and a noise phase k ∈ (0, 1]:
+object's shape code z and a noise phase k ∈ (0, 1]:
 
 I.  the gripper as N = 30 points x_g fixed in its frame (`GRIPPER_POINTS`: the open pads, the
     fingers' backs, the palm's face and the closing region between the pads), moved to the
     object's frame, x_o = H x_g (the object's pose is the world's in mg's dataset);
-II. the feature encoder F_θ(x_o, z_m, k), one MLP shared by the points, conditioned on the
-    object's learnt shape code z_m and on Fourier features of k, outputs each point's signed
+II. the feature encoder F_θ(x_o, z, k), one MLP shared by the points, conditioned on the
+    object's shape code z (learnt with the model for the training objects) and on Fourier
+    features of k, outputs each point's signed
     distance to the object and `features` more numbers: N × (1 + features);
-III. the decoder D_θ maps the flattened N × (1 + features) to the energy e = E_θ(H, m, k).
+III. the decoder D_θ maps the flattened N × (1 + features) to the energy e = E_θ(H, z, k),
+    divided by the noise level σ(k) (`energy`).
 
-The score is s_θ(H, m, k) = −DE_θ/DH (`mg_policies.grasp.dsm.left_gradient`). `sdf(x, m)` is
+Lengths are in metres at the interface; the encoder reads positions and writes distances in
+units of `LENGTH_UNIT` (1/8 m) so that its inputs and outputs are of order one.
+
+The score is s_θ(H, z, k) = −DE_θ/DH (`mg_policies.grasp.dsm.left_gradient`). `sdf(x, z)` is
 the encoder's distance head alone, trained on the objects' SDF (Alg. 7's joint SDF loss).
 Activations are SiLU: smooth, so that the score and its training gradients are.
 """
@@ -23,6 +28,9 @@ import math
 import numpy as np
 import torch
 from torch import nn
+
+from mg_policies.common.langevin import AnnealedSchedule
+from mg_policies.grasp.dsm import LENGTH_UNIT
 
 
 def _gripper_points() -> np.ndarray:
@@ -54,7 +62,8 @@ def _mlp(sizes: list[int], generator: torch.Generator) -> nn.Sequential:
 
 
 class GraspDiF(nn.Module):
-    """E_θ(H, m, k) and the SDF head (module docstring).
+    """E_θ(H, z, k) and the SDF head (module docstring); z is a shape code, a training object's
+    (`code`) or one fitted to a new object's SDF (`mg_policies.grasp.codes`).
 
     Args:
         objects: how many objects (shape codes) the model knows.
@@ -79,22 +88,39 @@ class GraspDiF(nn.Module):
         angles = phase[..., None] * self.frequencies
         return torch.cat([torch.sin(angles), torch.cos(angles)], dim=-1)
 
-    def point_features(self, x: torch.Tensor, objects: torch.Tensor, phase: torch.Tensor) -> torch.Tensor:
-        """F_θ: (..., 3) points of objects (...) at phases (...) -> (..., 1 + features)."""
-        condition = torch.cat([self.codes(objects), self._phase_features(phase)], dim=-1)
-        return self.encoder(torch.cat([x, condition], dim=-1))
+    def code(self, index: int) -> torch.Tensor:
+        """The learnt shape code (code_dim,) of training object `index`."""
+        return self.codes.weight[index]
 
-    def sdf(self, x: torch.Tensor, objects: torch.Tensor, phase: torch.Tensor | float = 0.0) -> torch.Tensor:
-        """The predicted signed distance (m) of points (..., 3) to objects (...)."""
+    def point_features(self, x: torch.Tensor, code: torch.Tensor, phase: torch.Tensor) -> torch.Tensor:
+        """F_θ: (..., 3) points (m), shape codes (..., code_dim), phases (...) -> (..., 1 +
+        features), the first the signed distance in units of LENGTH_UNIT."""
+        condition = torch.cat([code, self._phase_features(phase)], dim=-1)
+        return self.encoder(torch.cat([x / LENGTH_UNIT, condition], dim=-1))
+
+    def sdf(self, x: torch.Tensor, code: torch.Tensor, phase: torch.Tensor | float = 0.0) -> torch.Tensor:
+        """The predicted signed distance (m) of points (..., 3) to the objects of codes
+        (..., code_dim) or one code (code_dim,)."""
         phase = torch.as_tensor(phase, dtype=x.dtype, device=x.device).expand(x.shape[:-1])
-        return self.point_features(x, objects, phase)[..., 0]
+        code = code.expand(*x.shape[:-1], code.shape[-1])
+        return self.point_features(x, code, phase)[..., 0] * LENGTH_UNIT
 
-    def energy(self, H: torch.Tensor, objects: torch.Tensor, phase: torch.Tensor | float) -> torch.Tensor:
-        """E_θ of palm poses H (B, 4, 4) on objects (B,) at phases (B,) or one phase -> (B,)."""
+    def potential(self, H: torch.Tensor, code: torch.Tensor, phase: torch.Tensor | float) -> torch.Tensor:
+        """D_θ's output for palm poses H (B, 4, 4, metres) on objects of codes (B, code_dim) or
+        one code (code_dim,), at phases (B,) or one phase -> (B,)."""
         batch = H.shape[0]
         points = self.points.to(H.dtype)
         x = (H[:, None, :3, :3] @ points[None, :, :, None])[..., 0] + H[:, None, :3, 3]
-        phase = torch.as_tensor(phase, dtype=H.dtype, device=H.device).expand(batch)
         count = points.shape[0]
-        features = self.point_features(x, objects[:, None].expand(batch, count), phase[:, None].expand(batch, count))
+        phase = torch.as_tensor(phase, dtype=H.dtype, device=H.device).expand(batch)
+        tiled_phase = phase[:, None].expand(batch, count)
+        code = code.expand(batch, code.shape[-1])[:, None, :].expand(batch, count, code.shape[-1])
+        features = self.point_features(x, code, tiled_phase)
         return self.decoder(features.reshape(batch, -1))[:, 0]
+
+    def energy(self, H: torch.Tensor, code: torch.Tensor, phase: torch.Tensor | float) -> torch.Tensor:
+        """E_θ(H, z, k) = potential / σ(k) (arguments as `potential`): the score of a noise level σ
+        is of size 1/σ (that of the Lie-group Gaussian, Eq. 5.5), so the network's own output
+        stays of one size at every level (the preconditioning of Song & Ermon 2020)."""
+        sigma = AnnealedSchedule.sigma(torch.as_tensor(phase, dtype=H.dtype, device=H.device))
+        return self.potential(H, code, phase) / sigma

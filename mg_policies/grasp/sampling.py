@@ -2,7 +2,9 @@
 sampler; the authors' schedule: 70 annealed steps, then 50 noise-free ones,
 `mg_policies.common.langevin.AnnealedSchedule`).
 
-The poses are kept in float64 while the model runs in its own dtype: each step multiplies the
+The chain runs in diffusion coordinates (`mg_policies.grasp.dsm.to_diffusion`, translations
+in eighths of a metre), where the model was trained; the samples come back in metres. The
+poses are kept in float64 while the model runs in its own dtype: each step multiplies the
 pose by Exp(δ), and in float32 the rotations drifted 7e-6 from orthonormal over the 120 steps;
 in float64 they stay within 1e-12.
 """
@@ -13,6 +15,7 @@ import torch
 
 from mg_envs.lie import se3, so3
 from mg_policies.common.langevin import AnnealedSchedule, annealed_langevin
+from mg_policies.grasp.dsm import to_diffusion, to_metres
 from mg_policies.grasp.model import GraspDiF
 
 START_SPREAD = 0.15  # m: the start poses' positions, N(0, spread² I) around the object's frame
@@ -31,20 +34,21 @@ def random_poses(
 
 def sample_grasps(
     model: GraspDiF,
-    object_index: int,
+    code: torch.Tensor,
     count: int = 200,
     schedule: AnnealedSchedule | None = None,
     generator: torch.Generator | None = None,
     start: torch.Tensor | None = None,
 ) -> torch.Tensor:
-    """`count` palm poses (count, 4, 4), float64, sampled for object `object_index` on the model's
-    device (`generator` must live there too)."""
+    """`count` palm poses (count, 4, 4) in metres, float64, sampled for the object of shape code
+    `code` (`GraspDiF.code(i)` or `mg_policies.grasp.codes.fit_code`) on the model's device
+    (`generator` must live there too); `start` in metres."""
     parameter = next(model.parameters())
     dtype, device = parameter.dtype, parameter.device
-    objects = torch.full((count,), object_index, dtype=torch.long, device=device)
+    code = code.detach().to(device, dtype)
     start = random_poses(count, generator, device=device) if start is None else start.to(device, torch.float64)
 
     def energy(H: torch.Tensor, phase: float) -> torch.Tensor:
-        return model.energy(H.to(dtype), objects, phase).to(torch.float64)
+        return model.energy(to_metres(H).to(dtype), code, phase).to(torch.float64)
 
-    return annealed_langevin(energy, start, schedule or AnnealedSchedule(), generator, se3)
+    return to_metres(annealed_langevin(energy, to_diffusion(start), schedule or AnnealedSchedule(), generator, se3))

@@ -138,6 +138,12 @@ def test_bench_cep_ablation_counts_successes_per_setting(tmp_path):
         (["eval", "puck-rl", "--algos", "a2c"], "unknown algos ['a2c']"),
         (["eval", "puck-rl", "--seeds", "0"], "eval puck-rl: argument --seeds: must be an integer >= 1"),
         (["eval", "policy"], "eval policy: the following arguments are required: DIR"),
+        (["eval", "grasp", "--models", "dif,gan"], "unknown models ['gan']"),
+        (["eval", "grasp", "--objects", "all"], "eval grasp: argument --objects: invalid choice: 'all'"),
+        (["eval", "grasp", "--checkpoint", "no.pt"], "no checkpoint file at no.pt"),
+        (["eval", "grasp", "--grasps-per-object", "0"], "eval grasp: argument --grasps-per-object: must be an"),
+        (["train", "grasp-dif", "--out", "x", "--iterations", "0"], "train grasp-dif: argument --iterations: must be"),
+        (["train", "grasp-dif"], "train grasp-dif: the following arguments are required: --out"),
     ],
 )
 def test_bad_arguments_are_usage_errors_before_any_work(argv, message, capsys):

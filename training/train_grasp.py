@@ -1,0 +1,71 @@
+"""`mg train grasp-dif`: SE(3)-DiF on the training mugs of the grasp dataset
+(`mg_envs.grasp_mug.dataset`), with a progress bar, a checkpoint in OUT/grasp_dif.pt every
+`checkpoint_every` iterations and on Ctrl-C, and `--resume` to continue an interrupted run
+(same settings, the same losses and weights as an uninterrupted one).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from pathlib import Path
+
+from mg_envs.grasp_mug.dataset import grasp_dataset
+from mg_policies.grasp.checkpoint import load_grasp_dif, save_grasp_dif
+from mg_policies.grasp.model import GraspDiF
+from mg_policies.grasp.training import GraspDiFTrainer, TrainSettings
+from training.arguments import UsageError
+
+CHECKPOINT = "grasp_dif.pt"
+
+
+def train_grasp_dif_run(
+    out: str | Path,
+    dataset: dict,
+    settings: TrainSettings,
+    hidden: int = 128,
+    resume: bool = False,
+    workers: int = 1,
+    checkpoint_every: int = 500,
+    progress: bool = True,
+) -> dict:
+    """Train (or continue) a run in `out`; `dataset` = {"count", "grasps_per_mug", "seed"}.
+    Returns the checkpoint's info."""
+    path = Path(out) / CHECKPOINT
+    data = grasp_dataset(dataset["count"], dataset["grasps_per_mug"], dataset["seed"], workers=workers,
+                         progress=progress)  # fmt: skip
+    training_mugs, _ = data.split()
+    info = {"dataset": dict(dataset), "training_mugs": training_mugs, "settings": asdict(settings), "hidden": hidden}
+    model = GraspDiF(objects=len(training_mugs), hidden=hidden, seed=settings.seed)
+    shapes = [data.mugs[i] for i in training_mugs]
+    trainer = GraspDiFTrainer(model, shapes, [data.poses[i][data.success[i]] for i in training_mugs], settings)
+    if resume:
+        if not path.is_file():
+            raise UsageError(f"--resume: {path} does not exist")
+        saved_model, saved_info, state = load_grasp_dif(path)
+        if {k: saved_info[k] for k in info} != info:
+            raise UsageError(f"--resume: {path} was trained with other settings: {saved_info}")
+        if state is None:
+            raise UsageError(f"--resume: {path} holds no trainer state (a finished, exported model)")
+        model.load_state_dict(saved_model.state_dict())
+        trainer.load_state_dict(state)
+    elif path.exists():
+        raise UsageError(f"{path} exists: add --resume to continue it, or choose another --out")
+
+    def checkpoint(at: GraspDiFTrainer) -> None:
+        log = at.log
+        summary = {"iteration": at.iteration, "seconds": log.seconds, "dsm_last": log.dsm[-1], "sdf_last": log.sdf[-1]}
+        save_grasp_dif(path, model, {**info, **summary}, at.state_dict())
+
+    try:
+        trainer.run(progress, checkpoint_every, checkpoint)
+    except KeyboardInterrupt:
+        checkpoint(trainer)
+        raise
+    checkpoint(trainer)
+    return load_grasp_dif(path)[1]
+
+
+def export_grasp_dif(source: str | Path, target: str | Path, provenance: dict) -> None:
+    """Write the model of a finished run without its trainer state (the shipped checkpoint)."""
+    model, info, _ = load_grasp_dif(source)
+    save_grasp_dif(target, model, {**info, "provenance": provenance}, None)

@@ -41,3 +41,9 @@ register(
     max_episode_steps=3000,  # 12 s at 250 Hz: 300 agent steps of 10 env steps (thesis Sec. 4.5.3)
     kwargs={"reward": "r1"},
 )
+
+register(
+    id="mg/GraspMug-v0",
+    entry_point="mg_envs.grasp_mug.env:GraspMugEnv",  # one grasp per episode: it terminates itself
+    kwargs={"mugs": "train"},
+)

@@ -17,7 +17,8 @@ along z, midway between the pads).
    of `SHAKE_AMPLITUDE` m along and `SHAKE_ANGLE` rad about each world axis at 2-3 Hz, faded
    in and out), then hold;
 4. success: the mug still touches both fingers' pads and has moved less than `SLIP` m in the
-   palm's frame since the fingers closed.
+   palm's frame since the fingers closed. A mug that no pad touches once the fingers have
+   closed is a failure at once (slip NaN): at rest in zero gravity, it would only fall away.
 """
 
 from __future__ import annotations
@@ -67,6 +68,7 @@ class GraspOutcome:
     collision: bool
     success: bool
     slip: float  # m the mug moved in the palm's frame after closing (nan when not run)
+    carried: tuple[float, float, float] = (0.0, 0.0, 0.0)  # m the mug moved in the world after closing
 
 
 def _rotation_vector(vector: np.ndarray) -> np.ndarray:
@@ -161,7 +163,10 @@ class GraspChecker:
             return GraspOutcome(collision=True, success=False, slip=math.nan)
         self.model.opt.gravity[:] = 0.0
         self._close()
-        held_at = self._mug_in_palm()
+        if not any(g in self._pads for g in self._mug_contacts()):  # nothing to lift: it would fall away
+            self.model.opt.gravity[:] = self._gravity
+            return GraspOutcome(collision=False, success=False, slip=math.nan)
+        held_at, closed_at = self._mug_in_palm(), self.data.xpos[self._mug_body].copy()
         self.model.opt.gravity[:] = self._gravity
         lifted = pose.copy()
         lifted[2, 3] += LIFT
@@ -185,4 +190,7 @@ class GraspChecker:
         self._run(HOLD_S, lambda s: lifted)
         slip = float(np.linalg.norm(self._mug_in_palm() - held_at))
         touching = {self._pads[g] for g in self._mug_contacts() if g in self._pads}
-        return GraspOutcome(collision=False, success=bool(slip < SLIP and len(touching) == 2), slip=slip)
+        carried = tuple(float(x) for x in self.data.xpos[self._mug_body] - closed_at)
+        return GraspOutcome(
+            collision=False, success=bool(slip < SLIP and len(touching) == 2), slip=slip, carried=carried
+        )

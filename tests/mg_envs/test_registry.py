@@ -10,9 +10,18 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gymnasium_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
+from mg_envs.core.goal_env import GoalEnv
 from training.registry import mg_env_ids
 
 ENV_IDS = mg_env_ids()
+
+
+def env_class(env_id):
+    module, _, name = gym.spec(env_id).entry_point.partition(":")
+    return getattr(__import__(module, fromlist=[name]), name)
+
+
+GOAL_ENV_IDS = [env_id for env_id in ENV_IDS if issubclass(env_class(env_id), GoalEnv)]
 
 
 def rollout(env, seed, steps=30):
@@ -53,10 +62,7 @@ def test_registry_is_not_empty():
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_entry_point_resolves_to_an_env_class(env_id):
-    entry_point = gym.spec(env_id).entry_point
-    module, _, name = entry_point.partition(":")
-    env_class = getattr(__import__(module, fromlist=[name]), name)
-    assert issubclass(env_class, gym.Env)
+    assert issubclass(env_class(env_id), gym.Env)
 
 
 CHECKERS = {
@@ -76,7 +82,7 @@ def test_env_checkers_pass_without_warnings(env_id, checker):
     env.close()
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", GOAL_ENV_IDS)
 def test_sb3_checker_needs_the_unwrapped_goal_env_as_for_fetchreach(env_id):
     """SB3 2.9.2's check_env calls compute_reward on the env it is given, and gymnasium 1.x
     wrappers (the TimeLimit of gym.make) do not forward it: it fails the same way on
@@ -185,12 +191,12 @@ def test_torchrl_gym_env_passes_check_env_specs(env_id):
 
     env = GymEnv(env_id)
     check_env_specs(env, seed=0)  # raises if the rollout's data leave the specs
-    rollout = env.rollout(5)
+    rollout = env.rollout(5, break_when_any_done=False)  # mg/GraspMug-v0's episodes are one step
     assert rollout.batch_size == (5,) and rollout["action"].shape == (5, *env.action_spec.shape)
     env.close()
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", GOAL_ENV_IDS)
 def test_sb3_her_relabels_goals_with_the_envs_vectorised_reward(env_id, one_torch_thread):
     """A GoalEnv's compute_reward must serve SB3's HER: batched, with relabelled goals."""
     from stable_baselines3 import SAC, HerReplayBuffer

@@ -1,6 +1,8 @@
 """The MuJoCo grasp test: a hand-placed rim grasp holds through the lift and the shake; a miss,
 a grasp in collision and an empty close do not."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -31,10 +33,11 @@ def test_a_rim_grasp_opposite_the_handle_holds(checker):
     assert checker.check(rim) == outcome  # deterministic
 
 
-def test_a_miss_drops_the_mug_and_a_pose_in_the_mug_is_a_collision(checker):
+def test_a_miss_stops_once_closed_and_a_pose_in_the_mug_is_a_collision(checker):
     miss = palm_pose([0.2, 0.0, 0.05], [1, 0, 0], [0, 0, -1])
     outcome = checker.check(miss)
-    assert not outcome.collision and not outcome.success and outcome.slip > 1.0  # it fell
+    assert not outcome.collision and not outcome.success and math.isnan(outcome.slip)  # no pad on it: not lifted
+    assert outcome.carried == (0.0, 0.0, 0.0)
     inside = palm_pose([0.0, 0.0, MUG.height / 2], [1, 0, 0], [0, 0, -1])  # a finger through the base
     assert checker.check(inside).collision and checker.in_collision(inside)
     too_wide = palm_pose([0.0, 0.0, MUG.height / 2], [0, 1, 0], [-1, 0, 0])  # the body is 7 cm + the handle

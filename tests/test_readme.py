@@ -38,3 +38,5 @@ def test_readme_examples_run_in_order_and_reach_their_goals(tmp_path, monkeypatc
     assert (tmp_path / "runs" / "sshape_field.pt").is_file()
     puck_episode = next(b for b in blocks if "CEPVelocity(gym.make" in b)
     assert printed[puck_episode] == ["0", "True"]  # no table contact, the mallet at the puck
+    grasp_episodes = next(b for b in blocks if "dif_grasp_policy(env" in b)
+    assert printed[grasp_episodes] == ["2"]  # grasps held of 5

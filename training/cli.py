@@ -729,7 +729,10 @@ def build_parser() -> argparse.ArgumentParser:
     grasp_eval.add_argument("--checkpoint", default=None, help="an mg train grasp-dif checkpoint (default the shipped)")
     grasp_eval.add_argument("--out", default=None, help="figures and baselines (default runs/grasp, or --json's stem)")
     grasp_eval.add_argument(
-        "--baseline-iterations", type=positive_int, default=5000, help="training iterations of each baseline"
+        "--baseline-iterations",
+        type=positive_int,
+        default=10000,
+        help="training iterations of each baseline (default 10000)",
     )
     add_job_arguments(grasp_eval)
     grasp_eval.set_defaults(run=cmd_eval_grasp)

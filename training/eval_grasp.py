@@ -73,7 +73,9 @@ class Samplers:
         self.vae, _ = baselines.train_vae(codes, successes, settings, progress)
         tested = [data.poses[i] for i in training]
         outcomes = [data.success[i].astype(float) for i in training]
-        self.classifier, _ = baselines.train_classifier(codes, tested, outcomes, settings, progress)
+        rng = np.random.default_rng(settings.seed)
+        collisions = [baselines.collision_negatives(data.mugs[i], s, rng) for i, s in zip(training, successes)]
+        self.classifier, _ = baselines.train_classifier(codes, tested, outcomes, settings, collisions, progress)
         out.mkdir(parents=True, exist_ok=True)
         torch.save({"vae": self.vae.state_dict(), "classifier": self.classifier.state_dict()}, out / "baselines.pt")
 
@@ -172,7 +174,7 @@ GRIPPER_LINES = [  # the gripper's outline in its palm frame (m), from assets/gr
 ]
 
 
-def plot_grasp_samples(shape: MugShape, poses: np.ndarray, success: list[bool], path: Path, shown: int = 30) -> None:
+def plot_grasp_samples(shape: MugShape, poses: np.ndarray, success: list[bool], path: Path, shown: int = 20) -> None:
     """The mug's surface and `shown` sampled grasps as gripper outlines (green: the test held)."""
     import matplotlib
 
@@ -184,15 +186,17 @@ def plot_grasp_samples(shape: MugShape, poses: np.ndarray, success: list[bool], 
     surface, _ = surface_points(shape, 3000, np.random.default_rng(0))
     figure = plt.figure(figsize=(5.5, 5.5))
     axis = figure.add_subplot(projection="3d")
-    axis.scatter(*surface.T, s=1, color="0.6")
+    axis.scatter(*surface.T, s=2, color="0.45", alpha=0.5)
     for pose, held in list(zip(poses, success))[:shown]:
         for line in GRIPPER_LINES:
             ends = np.array(line) @ pose[:3, :3].T + pose[:3, 3]
-            axis.plot(*ends.T, color="tab:green" if held else "tab:red", linewidth=1)
-    reach = shape.bounding_radius() + 0.12
+            axis.plot(*ends.T, color="tab:green" if held else "tab:red", linewidth=1.5)
+    reach = shape.bounding_radius() + 0.08
     axis.set_xlim(-reach, reach)
     axis.set_ylim(-reach, reach)
     axis.set_zlim(shape.height / 2 - reach, shape.height / 2 + reach)
+    axis.set_box_aspect((1, 1, 1))
+    axis.view_init(elev=20, azim=-60)
     axis.set_title(f"SE(3)-DiF grasps on a held-out mug ({sum(success[:shown])}/{min(shown, len(poses))} held)")
     figure.tight_layout()
     figure.savefig(path, dpi=120)

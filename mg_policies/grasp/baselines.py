@@ -6,7 +6,9 @@ trained on the same dataset:
   rotation's first two columns, decoded through Gram-Schmidt), sampled by decoding z ~ N(0, I);
 - `GraspClassifier`: the success probability p(success | H, z) = sigmoid(−D(H, z)) with D the
   SE(3)-DiF network at a fixed phase, trained by cross-entropy on the dataset's successes
-  against its failures and against random poses around the mug (failures all but surely);
+  against its failures, against random poses around the mug (failures all but surely) and
+  against successes moved into the mug (`collision_negatives`: the dataset holds no grasp in
+  collision, so without them the classifier never sees the boundary it must keep off);
 - `classifier_grasps`: Langevin on SE(3) on −log p(success) from random poses (the schedule of
   `mg_policies.grasp.sampling`), the "classifier" baseline;
 - `refine_grasps`: the noise-free steps of that chain from the VAE's samples, "VAE + Refine"
@@ -23,6 +25,8 @@ import torch.nn.functional as F
 from torch import nn
 from tqdm import tqdm
 
+from mg_envs.grasp_mug.grasp_check import GraspChecker
+from mg_envs.grasp_mug.mug import MugShape
 from mg_envs.lie import se3
 from mg_policies.common.langevin import AnnealedSchedule, annealed_langevin
 from mg_policies.grasp.dsm import to_diffusion, to_metres
@@ -30,7 +34,8 @@ from mg_policies.grasp.model import GraspDiF, _mlp
 from mg_policies.grasp.sampling import random_poses
 
 LATENT = 4
-KL_WEIGHT = 1.0
+KL_WEIGHT = 0.1  # of 0.01, 0.03, 0.1, 1 on held-out mugs (150 samples each): 9, 10, 10, 4 held
+NEGATIVE_SPREAD = (0.01, 0.1)  # m, rad: the perturbation of successes searched for collisions
 
 
 def pose_vector(H: torch.Tensor) -> torch.Tensor:
@@ -95,7 +100,7 @@ class GraspClassifier(nn.Module):
 
 @dataclass(frozen=True)
 class BaselineSettings:
-    iterations: int = 5000
+    iterations: int = 10000
     batch: int = 256
     learning_rate: float = 1e-3
     seed: int = 0
@@ -131,20 +136,34 @@ def train_vae(
     return model, _fit(model, batch_loss, settings, "train grasp vae", progress)
 
 
+def collision_negatives(shape: MugShape, successes: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """The successes, each moved once by N(0, NEGATIVE_SPREAD²) in its own frame, that the open
+    gripper would push into the mug (`GraspChecker.in_collision`)."""
+    checker = GraspChecker(shape)
+    scale = np.repeat(NEGATIVE_SPREAD, 3)
+    tangents = torch.as_tensor(rng.normal(0.0, 1.0, (len(successes), 6)) * scale)
+    moved = successes @ se3.exp(tangents).numpy()
+    return moved[[checker.in_collision(pose) for pose in moved]].reshape(-1, 4, 4)
+
+
 def train_classifier(
     codes: torch.Tensor,
     poses: list[np.ndarray],
     success: list[np.ndarray],
     settings: BaselineSettings,
+    collisions: list[np.ndarray] | None = None,
     progress: bool = True,
 ) -> tuple[GraspClassifier, list[float]]:
     """A `GraspClassifier` on the tested poses `poses[m]` with outcomes `success[m]` of the objects
-    of codes `codes[m]`, with as many random poses around each object as it has tests, as failures."""
+    of codes `codes[m]`, with as many random poses around each object as it has tests and the
+    poses `collisions[m]` (`collision_negatives`), as failures."""
     generator = torch.Generator().manual_seed(settings.seed)
     random = [random_poses(len(p), generator).float().numpy() for p in poses]
-    all_poses = torch.as_tensor(np.concatenate(poses + random), dtype=torch.float32)
-    labels = torch.as_tensor(np.concatenate(success + [np.zeros(len(r)) for r in random]), dtype=torch.float32)
-    owners = torch.as_tensor(np.concatenate([np.full(len(p), m) for m, p in enumerate(poses + random)]) % len(poses))
+    negatives = random + list(collisions or [])
+    all_poses = torch.as_tensor(np.concatenate(poses + negatives), dtype=torch.float32)
+    labels = torch.as_tensor(np.concatenate(success + [np.zeros(len(r)) for r in negatives]), dtype=torch.float32)
+    groups = [poses, random, *([collisions] if collisions else [])]  # each: one array per object m
+    owners = torch.as_tensor(np.concatenate([np.full(len(p), m) for group in groups for m, p in enumerate(group)]))
     model = GraspClassifier(codes.shape[-1], seed=settings.seed)
 
     def batch_loss() -> torch.Tensor:

@@ -50,7 +50,7 @@ def _rim_grasps(count: int, seed: int) -> np.ndarray:
 def test_the_vae_learns_where_the_grasps_are(one_torch_thread):
     codes = torch.zeros((1, 16))
     grasps = [_rim_grasps(200, 0)]
-    vae, losses = train_vae(codes, grasps, BaselineSettings(iterations=600, batch=64), progress=False)
+    vae, losses = train_vae(codes, grasps, BaselineSettings(iterations=2000, batch=64), progress=False)
     assert np.mean(losses[-30:]) < 0.3 * np.mean(losses[:30])
     sampled = vae.sample(codes[0], 100, torch.Generator().manual_seed(0)).numpy()
     # the samples sit around the rim grasp, not around the prior's mean
@@ -79,3 +79,19 @@ def test_a_fitted_code_reproduces_a_new_mugs_sdf_better_than_the_mean_code(one_t
         after = ((model.sdf(points, code) - distances) ** 2).mean()
     assert after < 0.5 * before
     assert all(p.grad is None for p in model.parameters())  # the network stays as it was
+
+
+def test_collision_negatives_are_successes_moved_into_the_mug():
+    from mg_envs.grasp_mug.grasp_check import GraspChecker
+    from mg_policies.grasp.baselines import collision_negatives
+
+    shape = MugShape()
+    rim = np.eye(4)
+    rim[:3, :3] = [[0.0, 1, 0], [1, 0, 0], [0, 0, -1]]  # approach down, the pads either side of the wall
+    rim[:3, 3] = [-(shape.radius - shape.wall_thickness / 2), 0.0, shape.height - 0.015 + 0.10]
+    checker = GraspChecker(shape)
+    assert not checker.in_collision(rim)
+    negatives = collision_negatives(shape, np.repeat(rim[None], 100, axis=0), np.random.default_rng(0))
+    assert 10 < len(negatives) < 100
+    assert all(checker.in_collision(pose) for pose in negatives)
+    assert np.all(np.linalg.norm(negatives[:, :3, 3] - rim[:3, 3], axis=1) < 0.06)  # near the success

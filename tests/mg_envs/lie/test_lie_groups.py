@@ -264,7 +264,11 @@ def test_float32(group, regime):
     """The Taylor switch points follow the dtype: float32 stays accurate to a few eps."""
     m = group.module
     xi = tangent(group, regime, generator(0)).float().requires_grad_()
-    assert_relative(m.log(m.exp(xi)), xi, rtol=1e-6)
+    # within float32's resolution of π (π − ‖φ‖ < 1e-5) Exp(ξ) and Exp of the other tangent of the
+    # same half turn round to one matrix, so Log may return either (it did on an AMD EPYC host):
+    # there only the matrices are compared
+    resolved = math.pi - xi.detach()[:, group.dim - group.rot_dim :].double().norm(dim=-1) > 1e-5
+    assert_relative(m.log(m.exp(xi))[resolved], xi[resolved], rtol=1e-6)
     assert_matrices(m.exp(m.log(m.exp(xi))), m.exp(xi), atol=2e-6)
     assert_matrices(m.left_jacobian(xi) @ m.left_jacobian_inverse(xi), eye(group).float(), atol=2e-6)
     assert _weighted_grad(m.log(m.exp(xi)), xi).isfinite().all()

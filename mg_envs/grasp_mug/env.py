@@ -36,7 +36,7 @@ import torch
 from mg_envs.core.rendering import SceneRenderer, check_image_size, check_render_mode
 from mg_envs.core.validation import validated_action
 from mg_envs.grasp_mug.family import RANGES, mug_family, split
-from mg_envs.grasp_mug.grasp_check import GraspChecker
+from mg_envs.grasp_mug.grasp_check import CLOSE_S, HOLD_S, LIFT_S, SHAKE_S, GraspChecker
 from mg_envs.grasp_mug.mug import HANDLE_STYLES, MugShape
 from mg_envs.lie import so3
 
@@ -104,6 +104,7 @@ class GraspMugEnv(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 30}
+    control_dt = CLOSE_S + LIFT_S + SHAKE_S + HOLD_S  # s simulated by one step: the whole grasp test
 
     def __init__(
         self,

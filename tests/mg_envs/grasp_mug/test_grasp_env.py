@@ -63,3 +63,25 @@ def test_the_mug_sets_follow_the_familys_split():
         gym.make("mg/GraspMug-v0", mugs="test")
     with pytest.raises(ValueError, match="has no 'held-out' mugs"):
         gym.make("mg/GraspMug-v0", mugs="held-out", family_size=3)
+
+
+def test_mg_record_runs_the_dif_policy(tmp_path, capsys):
+    from training.cli import main
+
+    main(
+        [
+            "record",
+            "mg/GraspMug-v0",
+            "--policy",
+            "dif",
+            "--steps",
+            "1",
+            "--size",
+            "48",
+            "--out",
+            str(tmp_path / "g.gif"),
+        ]
+    )
+    printed = capsys.readouterr().out
+    assert "dif in mg/GraspMug-v0:" in printed and "after 1 steps (3.00 s)" in printed  # one step: the whole test
+    assert (tmp_path / "g.gif").stat().st_size > 0 and (tmp_path / "g.png").stat().st_size > 0

@@ -11,8 +11,8 @@ and `seed`) and each goes through the grasp test (`GraspChecker.check`: collisio
 shake); the EMD is to the dataset's successful grasps of that mug (`mg_policies.grasp.metrics`).
 
 Rows `{"model", "objects", "grasps", "success_rate", "emd"}` (means over the mugs; the per-mug
-values, those of the box plots in `grasp_results.png`, are in the document's meta); `grasp_samples.png` shows
-DiF's grasps on one held-out mug, green where the test succeeded.
+values, those of the box plots in `grasp_results.png`, are in the document's meta);
+`grasp_samples.png` shows DiF's grasps on one held-out mug, green where the test succeeded.
 """
 
 from __future__ import annotations
@@ -28,13 +28,12 @@ from mg_envs.grasp_mug.dataset import GraspDataset, grasp_dataset
 from mg_envs.grasp_mug.grasp_check import GraspChecker
 from mg_envs.grasp_mug.mug import MugShape
 from mg_policies.grasp import baselines
-from mg_policies.grasp.codes import fit_code
+from mg_policies.grasp.codes import code_for
 from mg_policies.grasp.metrics import grasp_emd
 from mg_policies.grasp.model import GraspDiF
 from mg_policies.grasp.sampling import sample_grasps
 
 MODELS = ("dif", "vae", "vae-refine", "classifier")
-OBJECTS = ("held-out", "train")
 
 
 @dataclass(frozen=True)
@@ -118,7 +117,7 @@ def grasp_jobs(
     mugs = held_out if objects == "held-out" else training
     jobs = []
     for mug in tqdm(mugs, desc="sample grasps", unit="mug", disable=not progress):
-        code = dif.code(training.index(mug)).detach() if objects == "train" else fit_code(dif, data.mugs[mug], seed)
+        code = code_for(dif, training, mug, data.mugs[mug], seed)
         reference = data.poses[mug][data.success[mug]]
         for model in models:
             poses = samplers.sample(model, code, grasps, seed * 1000 + mug)

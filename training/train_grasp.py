@@ -51,18 +51,18 @@ def train_grasp_dif_run(
     elif path.exists():
         raise UsageError(f"{path} exists: add --resume to continue it, or choose another --out")
 
-    def checkpoint(at: GraspDiFTrainer) -> None:
+    def checkpoint(at: GraspDiFTrainer) -> dict:
         log = at.log
         summary = {"iteration": at.iteration, "seconds": log.seconds, "dsm_last": log.dsm[-1], "sdf_last": log.sdf[-1]}
         save_grasp_dif(path, model, {**info, **summary}, at.state_dict())
+        return {**info, **summary}
 
     try:
         trainer.run(progress, checkpoint_every, checkpoint)
     except KeyboardInterrupt:
         checkpoint(trainer)
         raise
-    checkpoint(trainer)
-    return load_grasp_dif(path)[1]
+    return checkpoint(trainer)
 
 
 def export_grasp_dif(source: str | Path, target: str | Path, provenance: dict) -> None:

@@ -28,10 +28,11 @@ from tqdm import tqdm
 from mg_envs.grasp_mug.grasp_check import GraspChecker
 from mg_envs.grasp_mug.mug import MugShape
 from mg_envs.lie import se3
-from mg_policies.common.langevin import AnnealedSchedule, annealed_langevin
+from mg_policies.common.langevin import AnnealedSchedule
 from mg_policies.grasp.dsm import to_diffusion, to_metres
 from mg_policies.grasp.model import GraspDiF, _mlp
-from mg_policies.grasp.sampling import random_poses
+from mg_policies.grasp.sampling import langevin_in_metres, random_poses
+from mg_policies.grasp.training import object_indices
 
 LATENT = 4
 KL_WEIGHT = 0.1  # of 0.01, 0.03, 0.1, 1 on held-out mugs (150 samples each): 9, 10, 10, 4 held
@@ -126,7 +127,7 @@ def train_vae(
     """A `GraspVAE` on the successful grasps `grasps[m]` of the objects of codes `codes[m]`."""
     generator = torch.Generator().manual_seed(settings.seed)
     poses = torch.as_tensor(np.concatenate(grasps), dtype=torch.float32)
-    owners = torch.as_tensor(np.concatenate([np.full(len(g), m) for m, g in enumerate(grasps)]))
+    owners = torch.as_tensor(object_indices(grasps))
     model = GraspVAE(codes.shape[-1], seed=settings.seed)
 
     def batch_loss() -> torch.Tensor:
@@ -163,7 +164,7 @@ def train_classifier(
     all_poses = torch.as_tensor(np.concatenate(poses + negatives), dtype=torch.float32)
     labels = torch.as_tensor(np.concatenate(success + [np.zeros(len(r)) for r in negatives]), dtype=torch.float32)
     groups = [poses, random, *([collisions] if collisions else [])]  # each: one array per object m
-    owners = torch.as_tensor(np.concatenate([np.full(len(p), m) for group in groups for m, p in enumerate(group)]))
+    owners = torch.as_tensor(np.concatenate([object_indices(group) for group in groups]))
     model = GraspClassifier(codes.shape[-1], seed=settings.seed)
 
     def batch_loss() -> torch.Tensor:
@@ -177,7 +178,7 @@ def _classifier_energy(classifier: GraspClassifier, code: torch.Tensor):
     code = code.detach().float()
 
     def energy(H: torch.Tensor, phase: float) -> torch.Tensor:
-        return -F.logsigmoid(classifier.logit(to_metres(H).float(), code)).double()
+        return -F.logsigmoid(classifier.logit(H.float(), code)).double()
 
     return energy
 
@@ -186,11 +187,10 @@ def classifier_grasps(
     classifier: GraspClassifier, code: torch.Tensor, count: int, generator: torch.Generator | None = None
 ) -> torch.Tensor:
     """Langevin on −log p(success | H, z) from random poses (module docstring), float64 metres."""
-    start = to_diffusion(random_poses(count, generator))
-    return to_metres(annealed_langevin(_classifier_energy(classifier, code), start, AnnealedSchedule(), generator, se3))
+    start = random_poses(count, generator)
+    return langevin_in_metres(_classifier_energy(classifier, code), start, AnnealedSchedule(), generator)
 
 
 def refine_grasps(classifier: GraspClassifier, code: torch.Tensor, poses: torch.Tensor) -> torch.Tensor:
     """The schedule's noise-free steps on −log p(success | H, z) from `poses` (float64 metres)."""
-    schedule = AnnealedSchedule(annealed_steps=0)
-    return to_metres(annealed_langevin(_classifier_energy(classifier, code), to_diffusion(poses), schedule, None, se3))
+    return langevin_in_metres(_classifier_energy(classifier, code), poses, AnnealedSchedule(annealed_steps=0))

@@ -33,6 +33,14 @@ def sdf_bank(shape: MugShape, rng: np.random.Generator) -> tuple[np.ndarray, np.
     return points, np.clip(shape.sdf(points), -SDF_CLIP, SDF_CLIP)
 
 
+def code_for(model, training_mugs: list[int], mug: int, shape: MugShape, seed: int = 0) -> torch.Tensor:
+    """The code of mug `mug` (of the model's dataset, shape `shape`): the model's own where it is
+    one of its `training_mugs` (object m of the model is `training_mugs[m]`), else `fit_code`'s."""
+    if mug in training_mugs:
+        return model.code(training_mugs.index(mug)).detach()
+    return fit_code(model, shape, seed)
+
+
 def fit_code(model, shape: MugShape, seed: int = 0, iterations: int = FIT_ITERATIONS) -> torch.Tensor:
     """The shape code (code_dim,) of `shape` for `model` (a `GraspDiF`; module docstring)."""
     rng = np.random.default_rng(seed)

@@ -13,7 +13,7 @@ import torch
 from mg_envs.grasp_mug.env import pose_to_action
 from mg_policies.common.langevin import AnnealedSchedule
 from mg_policies.grasp.checkpoint import load_grasp_dif, shipped_checkpoint
-from mg_policies.grasp.codes import fit_code
+from mg_policies.grasp.codes import code_for
 from mg_policies.grasp.sampling import sample_grasps
 
 
@@ -31,10 +31,7 @@ class DiFGraspPolicy:
 
     def _code(self, mug: int) -> torch.Tensor:
         if mug not in self._codes:
-            known = mug in self.training
-            self._codes[mug] = self.model.code(self.training.index(mug)).detach() if known else fit_code(
-                self.model, self.env.family[mug], self.seed
-            )  # fmt: skip
+            self._codes[mug] = code_for(self.model, self.training, mug, self.env.family[mug], self.seed)
         return self._codes[mug]
 
     def __call__(self, obs) -> np.ndarray:

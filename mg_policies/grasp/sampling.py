@@ -49,6 +49,18 @@ def sample_grasps(
     start = random_poses(count, generator, device=device) if start is None else start.to(device, torch.float64)
 
     def energy(H: torch.Tensor, phase: float) -> torch.Tensor:
-        return model.energy(to_metres(H).to(dtype), code, phase).to(torch.float64)
+        return model.energy(H.to(dtype), code, phase).to(torch.float64)
 
-    return to_metres(annealed_langevin(energy, to_diffusion(start), schedule or AnnealedSchedule(), generator, se3))
+    return langevin_in_metres(energy, start, schedule or AnnealedSchedule(), generator)
+
+
+def langevin_in_metres(
+    energy, start: torch.Tensor, schedule: AnnealedSchedule, generator: torch.Generator | None = None
+) -> torch.Tensor:
+    """`annealed_langevin` on SE(3) run in diffusion coordinates for an energy of poses in
+    metres, from float64 poses `start` in metres to poses in metres (module docstring)."""
+
+    def energy_in_diffusion(H: torch.Tensor, phase: float) -> torch.Tensor:
+        return energy(to_metres(H), phase)
+
+    return to_metres(annealed_langevin(energy_in_diffusion, to_diffusion(start), schedule, generator, se3))

@@ -1,14 +1,15 @@
 """Training SE(3)-DiF (thesis Alg. 7): denoising score matching on SE(3) (Eq. 5.5) on the
 successful grasps of each training object, jointly with the objects' signed distances.
 
-Per iteration: `grasps` successful grasps H drawn over the training objects, a phase k ~ U(eps,
-1) each, σ = σ(k) of the sampler's schedule (`AnnealedSchedule.sigma`), Ĥ = H Exp(ε) (Eq. 5.4)
-in diffusion coordinates (`mg_policies.grasp.dsm.to_diffusion`, as the sampler's);
-the DSM loss is the σ²-weighted squared error between the model's score −DE_θ(Ĥ)/DĤ and the
-Gaussian's (`mg_policies.grasp.dsm.gaussian_score`), the σ² weight making every noise level
-count alike (the score's size grows as 1/σ). The SDF loss is the squared error of the predicted
-distance at `sdf_points` points per object drawn from a bank around its surface (the analytic
-SDF, clipped to ±`SDF_CLIP`). Adam on the sum.
+Per iteration: `grasps` successful grasps H drawn over the training objects, a noise level σ
+each, log-uniform over the sampler's schedule (`noise_levels`) with its phase k = σ⁻¹(σ)
+(`AnnealedSchedule.phase`), Ĥ = H Exp(ε) (Eq. 5.4) in diffusion coordinates
+(`mg_policies.grasp.dsm.to_diffusion`, as the sampler's); the DSM loss is the σ²-weighted
+squared error between the model's score −DE_θ(Ĥ)/DĤ and the Gaussian's
+(`mg_policies.grasp.dsm.gaussian_score`), the σ² weight making every noise level count alike
+(the score's size grows as 1/σ). The SDF loss is the squared error of the predicted distance at
+`sdf_points` points per object drawn from a bank around its surface (the analytic SDF, clipped
+to ±`SDF_CLIP`). Adam on the sum.
 """
 
 from __future__ import annotations
@@ -57,6 +58,11 @@ def dsm_loss(model: GraspDiF, H: torch.Tensor, objects: torch.Tensor, generator:
     return ((sigma.to(dtype)[:, None] * (score - target)) ** 2).sum(-1).mean()
 
 
+def object_indices(arrays: list) -> np.ndarray:
+    """m for every row of `arrays[m]`, concatenated: the object each row belongs to."""
+    return np.concatenate([np.full(len(a), m) for m, a in enumerate(arrays)])
+
+
 @dataclass(frozen=True)
 class TrainSettings:
     """Alg. 7's loop: `iterations` Adam steps at `learning_rate`, cosine-annealed to 0, each on
@@ -88,8 +94,7 @@ class GraspDiFTrainer:
         self._bank_points = torch.as_tensor(np.stack([b[0] for b in banks]), dtype=torch.float32)
         self._bank_sdf = torch.as_tensor(np.stack([b[1] for b in banks]), dtype=torch.float32)
         self._grasps = torch.as_tensor(np.concatenate(grasps), dtype=torch.float64)
-        owners = [np.full(len(g), m) for m, g in enumerate(grasps)]
-        self._owners = torch.as_tensor(np.concatenate(owners), dtype=torch.long)
+        self._owners = torch.as_tensor(object_indices(grasps), dtype=torch.long)
         self._generator = torch.Generator().manual_seed(settings.seed)
         self._optimiser = torch.optim.Adam(model.parameters(), lr=settings.learning_rate)
         self._scheduler = torch.optim.lr_scheduler.CosineAnnealingLR(self._optimiser, settings.iterations)

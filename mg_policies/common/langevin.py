@@ -82,10 +82,16 @@ def euclidean_score(energy: EnergyFn, x: torch.Tensor, phase: float) -> torch.Te
 
 
 def group_score(energy: EnergyFn, H: torch.Tensor, phase: float, group: ModuleType) -> torch.Tensor:
-    """s = -∂E(Exp(ξ) H, phase)/∂ξ at ξ = 0, a tangent vector per element (Eq. 5.6's score)."""
+    """s = -∂E(Exp(ξ) H, phase)/∂ξ at ξ = 0, a tangent vector per element (Eq. 5.6's score).
+
+    With G = ∂E/∂H by autograd: d/dξ_i Exp(ξ) H at ξ = 0 is ξ̂_i H, ξ̂_i the algebra's i-th
+    generator (`group.hat` of a basis vector), so s_i = -⟨G Hᵀ, ξ̂_i⟩_F, the derivative without
+    the exponential's graph (whose backward pass took a third of the grasp sampler's time)."""
     with torch.enable_grad():
-        xi = torch.zeros(*H.shape[:-2], TANGENT_DIM[H.shape[-1]], dtype=H.dtype, device=H.device, requires_grad=True)
-        return -torch.autograd.grad(energy(group.exp(xi) @ H.detach(), phase).sum(), xi)[0]
+        variable = H.detach().requires_grad_(True)
+        (gradient,) = torch.autograd.grad(energy(variable, phase).sum(), variable)
+    generators = group.hat(torch.eye(TANGENT_DIM[H.shape[-1]], dtype=H.dtype, device=H.device))
+    return -torch.einsum("...ab,iab->...i", gradient @ H.detach().transpose(-1, -2), generators)
 
 
 def langevin_step(

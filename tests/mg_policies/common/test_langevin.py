@@ -4,8 +4,8 @@ SE(3) against finite differences, and annealed runs that reach the mode on R² a
 import pytest
 import torch
 
-from mg_envs.lie import se3
-from mg_policies.common.langevin import AnnealedSchedule, annealed_langevin, group_score, langevin_step
+from mg_envs.lie import se2, se3, so2, so3
+from mg_policies.common.langevin import TANGENT_DIM, AnnealedSchedule, annealed_langevin, group_score, langevin_step
 
 PRECISION = torch.tensor([[4.0, 1.0], [1.0, 2.0]], dtype=torch.float64)
 MEAN = torch.tensor([0.5, -1.0], dtype=torch.float64)
@@ -41,6 +41,26 @@ def test_the_group_score_is_minus_the_left_perturbation_gradient():
         e[i] = step
         numeric = (energy(se3.exp(e) @ H, 0.7) - energy(se3.exp(-e) @ H, 0.7)) / (2 * step)
         torch.testing.assert_close(score[:, i], -numeric, atol=1e-6, rtol=1e-6)
+
+
+@pytest.mark.parametrize("group", [so2, se2, so3, se3], ids=lambda g: g.__name__.split(".")[-1])
+def test_the_group_score_of_every_group_matches_finite_differences(group):
+    """The score from ∂E/∂H and the generators equals central differences along Exp(±h e_i) H."""
+    generator = torch.Generator().manual_seed(2)
+    dim = TANGENT_DIM[group.identity().shape[-1]]
+    H = group.exp(torch.randn(4, dim, generator=generator, dtype=torch.float64))
+    target = group.exp(torch.randn(dim, generator=generator, dtype=torch.float64))
+
+    def energy(pose, phase):
+        return ((pose - target) ** 2).sum(dim=(-2, -1)) * phase + (pose[..., 0, :] ** 3).sum(-1)
+
+    score = group_score(energy, H, 0.4, group)
+    step = 1e-6
+    for i in range(dim):
+        e = torch.zeros(dim, dtype=torch.float64)
+        e[i] = step
+        numeric = (energy(group.exp(e) @ H, 0.4) - energy(group.exp(-e) @ H, 0.4)) / (2 * step)
+        torch.testing.assert_close(score[:, i], -numeric, atol=1e-7, rtol=1e-6)
 
 
 def test_the_authors_schedule_anneals_then_fits():

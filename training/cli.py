@@ -135,15 +135,35 @@ def cmd_bench_cep(args: argparse.Namespace) -> None:
         report("bench cep ablation", table, meta, args.json and args.json.replace(".json", "_ablation.json"))
 
 
+def grasp_checkpoint(path: str | None):
+    """(path, model, info) of an `mg train grasp-dif` checkpoint, the shipped one for None; a
+    missing or foreign file is a usage error."""
+    from mg_policies.common.checkpoints import CheckpointError
+    from mg_policies.grasp.checkpoint import load_grasp_dif, shipped_checkpoint
+
+    try:
+        checkpoint = path or shipped_checkpoint()
+        model, info, _ = load_grasp_dif(checkpoint)
+    except (FileNotFoundError, CheckpointError) as error:
+        raise UsageError(str(error)) from None
+    return checkpoint, model, info
+
+
 def cmd_bench_grasp_sampling(args: argparse.Namespace) -> None:
-    from training.arguments import positive_int_list
-    from training.bench_grasp import bench_grasp_sampling
+    from mg_policies.grasp.sampling import MATMUL_DTYPES
+    from training.arguments import parse_list, positive_int_list
+    from training.bench_grasp import bench_grasp_sampling, cpu_description
     from training.report import report, run_metadata
 
     grasps = positive_int_list(args.grasps, "--grasps")
+    dtypes = parse_list(args.dtypes, tuple(MATMUL_DTYPES), "dtypes")
     devices = [args.device] if args.device else ["cpu"]
-    meta = run_metadata(None, threads=args.threads, rounds=args.rounds, model="a fresh GraspDiF (default architecture)")
-    rows = bench_grasp_sampling(grasps, devices, rounds=args.rounds, threads=args.threads)
+    checkpoint, model, _ = grasp_checkpoint(args.checkpoint)
+    meta = run_metadata(
+        None, threads=args.threads, rounds=args.rounds, checkpoint=str(checkpoint), config=model.config,
+        **cpu_description(),
+    )  # fmt: skip
+    rows = bench_grasp_sampling(model, grasps, devices, dtypes, rounds=args.rounds, threads=args.threads)
     report("bench grasp-sampling", rows, meta, args.json)
 
 
@@ -352,8 +372,6 @@ def cmd_train_grasp_dif(args: argparse.Namespace) -> None:
 def cmd_eval_grasp(args: argparse.Namespace) -> None:
     from pathlib import Path
 
-    from mg_policies.common.checkpoints import CheckpointError
-    from mg_policies.grasp.checkpoint import load_grasp_dif, shipped_checkpoint
     from training.arguments import parse_list
     from training.eval_grasp import (
         MODELS,
@@ -368,28 +386,29 @@ def cmd_eval_grasp(args: argparse.Namespace) -> None:
     from training.runner import run_jobs, runner_kwargs
 
     models = parse_list(args.models, MODELS, "models")
-    try:
-        checkpoint = args.checkpoint or shipped_checkpoint()
-        dif, info, _ = load_grasp_dif(checkpoint)
-    except (FileNotFoundError, CheckpointError) as error:
-        raise UsageError(str(error)) from None
+    checkpoint, dif, info = grasp_checkpoint(args.checkpoint)
     out = Path(args.out or (Path(args.json).with_suffix("") if args.json else "runs/grasp"))
     jobs, _ = grasp_jobs(
-        dif, info, models, args.objects, args.grasps_per_object, args.seed, out, args.baseline_iterations, args.workers
-    )
+        dif, info, models, args.objects, args.grasps_per_object, args.seed, out, args.baseline_iterations, args.workers,
+        dif_dtype=args.dif_dtype,
+    )  # fmt: skip
     tested = run_jobs(test_grasps, jobs, desc="grasp tests", unit="mug", **runner_kwargs(args))
     values = per_mug(tested, models)
     rows = summarise(values, args.objects, args.grasps_per_object)
     meta = run_metadata(
         args.seed, checkpoint=str(checkpoint), dataset=info["dataset"], out=str(out),
-        baseline_iterations=args.baseline_iterations, per_mug=values,
+        baseline_iterations=args.baseline_iterations, dif_dtype=args.dif_dtype, per_mug=values,
     )  # fmt: skip
     report("eval grasp", rows, meta, args.json)
     plot_grasp_results(values, args.objects, out / "grasp_results.png")
+    written = [out / "grasp_results.png"]
     if "dif" in models:
         first = next(i for i, job in enumerate(jobs) if job.model == "dif")
         plot_grasp_samples(jobs[first].shape, jobs[first].poses, tested[first]["success"], out / "grasp_samples.png")
-    print(f"wrote {out}/grasp_results.png, {out}/grasp_samples.png and the baselines in {out}/baselines.pt")
+        written.append(out / "grasp_samples.png")
+    if set(models) - {"dif"}:
+        written.append(out / "baselines.pt")
+    print("wrote " + ", ".join(map(str, written)))
 
 
 def cmd_train_agent(args: argparse.Namespace) -> None:
@@ -577,6 +596,10 @@ def build_parser() -> argparse.ArgumentParser:
     grasp_bench = targets.add_parser("grasp-sampling", help="seconds to sample grasps for one mug from SE(3)-DiF")
     grasp_bench.add_argument("--grasps", default="200", help="grasps per run (default 200)")
     grasp_bench.add_argument("--device", type=torch_device, default=None, help="torch device (default cpu; cuda)")
+    grasp_bench.add_argument(
+        "--dtypes", default="float32,bfloat16", help="the matrix products' dtypes (default float32,bfloat16)"
+    )
+    grasp_bench.add_argument("--checkpoint", default=None, help="an mg train grasp-dif checkpoint (default shipped)")
     grasp_bench.add_argument("--threads", type=positive_int, default=1, help="torch CPU threads (default 1)")
     grasp_bench.add_argument("--rounds", type=positive_int, default=3, help="timed runs per setting (default 3)")
     grasp_bench.add_argument("--json", default=None, metavar="PATH", help="write the result document here")
@@ -727,6 +750,9 @@ def build_parser() -> argparse.ArgumentParser:
     grasp_eval.add_argument("--objects", choices=("held-out", "train"), default="held-out", help="which mugs")
     grasp_eval.add_argument("--grasps-per-object", type=positive_int, default=200, help="samples per mug and model")
     grasp_eval.add_argument("--checkpoint", default=None, help="an mg train grasp-dif checkpoint (default the shipped)")
+    grasp_eval.add_argument(
+        "--dif-dtype", choices=("float32", "bfloat16"), default="float32", help="DiF's matrix products' dtype"
+    )
     grasp_eval.add_argument("--out", default=None, help="figures and baselines (default runs/grasp, or --json's stem)")
     grasp_eval.add_argument(
         "--baseline-iterations",

@@ -31,7 +31,7 @@ from mg_policies.grasp import baselines
 from mg_policies.grasp.codes import code_for
 from mg_policies.grasp.metrics import grasp_emd
 from mg_policies.grasp.model import GraspDiF
-from mg_policies.grasp.sampling import sample_grasps
+from mg_policies.grasp.sampling import MATMUL_DTYPES, sample_grasps
 
 MODELS = ("dif", "vae", "vae-refine", "classifier")
 
@@ -55,33 +55,42 @@ def test_grasps(job: GraspTestJob) -> dict:
 
 
 class Samplers:
-    """The four samplers of `MODELS` on a mug's shape code."""
+    """The samplers of `models` (some of `MODELS`) on a mug's shape code; the baselines they
+    need are trained on the training mugs and saved in OUT/baselines.pt."""
 
     def __init__(
         self,
+        models: list[str],
         dif: GraspDiF,
         data: GraspDataset,
         training: list[int],
         out: Path,
         settings: baselines.BaselineSettings,
         progress: bool,
+        dif_dtype: str = "float32",
     ):
-        self.dif = dif
+        self.dif, self.dif_autocast = dif, MATMUL_DTYPES[dif_dtype]
         codes = dif.codes.weight.detach()
         successes = [data.poses[i][data.success[i]] for i in training]
-        self.vae, _ = baselines.train_vae(codes, successes, settings, progress)
-        tested = [data.poses[i] for i in training]
-        outcomes = [data.success[i].astype(float) for i in training]
-        rng = np.random.default_rng(settings.seed)
-        collisions = [baselines.collision_negatives(data.mugs[i], s, rng) for i, s in zip(training, successes)]
-        self.classifier, _ = baselines.train_classifier(codes, tested, outcomes, settings, collisions, progress)
-        out.mkdir(parents=True, exist_ok=True)
-        torch.save({"vae": self.vae.state_dict(), "classifier": self.classifier.state_dict()}, out / "baselines.pt")
+        trained = {}
+        if {"vae", "vae-refine"} & set(models):
+            self.vae, _ = baselines.train_vae(codes, successes, settings, progress)
+            trained["vae"] = self.vae.state_dict()
+        if {"classifier", "vae-refine"} & set(models):
+            tested = [data.poses[i] for i in training]
+            outcomes = [data.success[i].astype(float) for i in training]
+            rng = np.random.default_rng(settings.seed)
+            collisions = [baselines.collision_negatives(data.mugs[i], s, rng) for i, s in zip(training, successes)]
+            self.classifier, _ = baselines.train_classifier(codes, tested, outcomes, settings, collisions, progress)
+            trained["classifier"] = self.classifier.state_dict()
+        if trained:
+            out.mkdir(parents=True, exist_ok=True)
+            torch.save(trained, out / "baselines.pt")
 
     def sample(self, model: str, code: torch.Tensor, count: int, seed: int) -> np.ndarray:
         generator = torch.Generator().manual_seed(seed)
         if model == "dif":
-            poses = sample_grasps(self.dif, code, count, generator=generator)
+            poses = sample_grasps(self.dif, code, count, generator=generator, autocast=self.dif_autocast)
         elif model == "classifier":
             poses = baselines.classifier_grasps(self.classifier, code, count, generator)
         else:
@@ -102,9 +111,11 @@ def grasp_jobs(
     baseline_iterations: int = baselines.BaselineSettings.iterations,
     workers: int = 1,
     progress: bool = True,
+    dif_dtype: str = "float32",
 ) -> tuple[list[GraspTestJob], GraspDataset]:
     """Sample every model's grasps on every mug of `objects` (module docstring); `workers`
-    processes generate the dataset if it is not cached."""
+    processes generate the dataset if it is not cached; `dif_dtype` names DiF's matrix products'
+    dtype (`MATMUL_DTYPES`)."""
     dataset = info["dataset"]
     data = grasp_dataset(
         dataset["count"], dataset["grasps_per_mug"], dataset["seed"], workers=workers, progress=progress
@@ -113,7 +124,7 @@ def grasp_jobs(
     if training != list(info["training_mugs"]):
         raise ValueError(f"the checkpoint's training mugs {info['training_mugs']} are not its dataset's {training}")
     settings = baselines.BaselineSettings(iterations=baseline_iterations, seed=seed)
-    samplers = Samplers(dif, data, training, out, settings, progress)
+    samplers = Samplers(models, dif, data, training, out, settings, progress, dif_dtype)
     mugs = held_out if objects == "held-out" else training
     jobs = []
     for mug in tqdm(mugs, desc="sample grasps", unit="mug", disable=not progress):

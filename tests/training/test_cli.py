@@ -141,6 +141,7 @@ def test_bench_cep_ablation_counts_successes_per_setting(tmp_path):
         (["eval", "grasp", "--models", "dif,gan"], "unknown models ['gan']"),
         (["eval", "grasp", "--objects", "all"], "eval grasp: argument --objects: invalid choice: 'all'"),
         (["eval", "grasp", "--checkpoint", "no.pt"], "no checkpoint file at no.pt"),
+        (["bench", "grasp-sampling", "--checkpoint", "no.pt"], "no checkpoint file at no.pt"),
         (["eval", "grasp", "--grasps-per-object", "0"], "eval grasp: argument --grasps-per-object: must be an"),
         (["train", "grasp-dif", "--out", "x", "--iterations", "0"], "train grasp-dif: argument --iterations: must be"),
         (["train", "grasp-dif"], "train grasp-dif: the following arguments are required: --out"),
@@ -320,6 +321,15 @@ def test_bench_iflow_rows_per_chart_model_and_batch(tmp_path):
 
 def test_bench_grasp_sampling_rows(tmp_path):
     main(["bench", "grasp-sampling", "--grasps", "4,8", "--rounds", "1", "--json", str(tmp_path / "grasp.json")])
-    rows = read(tmp_path / "grasp.json")
-    assert [(row["grasps"], row["steps"], row["device"]) for row in rows] == [(4, 120, "cpu"), (8, 120, "cpu")]
-    assert all(row["seconds"] > 0 for row in rows)
+    document = json.loads((tmp_path / "grasp.json").read_text())
+    settings = [(row["grasps"], row["steps"], row["device"], row["dtype"]) for row in document["rows"]]
+    assert settings == [(g, 120, "cpu", dtype) for dtype in ("float32", "bfloat16") for g in (4, 8)]
+    assert all(row["seconds"] > 0 for row in document["rows"])
+    assert document["meta"]["checkpoint"].endswith("grasp_dif.pt") and "cpu_bf16" in document["meta"]
+
+
+def test_bench_grasp_sampling_rejects_an_unknown_dtype(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["bench", "grasp-sampling", "--dtypes", "float16"])
+    assert exit_info.value.code == 2
+    assert "mg: error: unknown dtypes ['float16']" in capsys.readouterr().err

@@ -650,7 +650,7 @@ def build_parser() -> argparse.ArgumentParser:
     grasp.add_argument("--iterations", type=positive_int, default=20000, help="training iterations (default 20000)")
     grasp.add_argument("--batch", type=positive_int, default=128, help="grasps per iteration (default 128)")
     grasp.add_argument("--learning-rate", type=positive_float, default=1e-3, help="Adam's, cosine-annealed")
-    grasp.add_argument("--hidden", type=positive_int, default=128, help="the networks' width (default 128)")
+    grasp.add_argument("--hidden", type=positive_int, default=64, help="the networks' width (default 64)")
     grasp.add_argument("--seed", type=seed_int, default=0, help="weights and batches (default 0)")
     grasp.add_argument("--workers", type=positive_int, default=1, help="processes generating the dataset")
     grasp.add_argument("--checkpoint-every", type=positive_int, default=500, help="iterations between checkpoints")

@@ -22,7 +22,7 @@ def train_grasp_dif_run(
     out: str | Path,
     dataset: dict,
     settings: TrainSettings,
-    hidden: int = 128,
+    hidden: int = 64,
     resume: bool = False,
     workers: int = 1,
     checkpoint_every: int = 500,

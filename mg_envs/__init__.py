@@ -47,3 +47,9 @@ register(
     entry_point="mg_envs.grasp_mug.env:GraspMugEnv",  # one grasp per episode: it terminates itself
     kwargs={"mugs": "train"},
 )
+
+register(
+    id="mg/PickClutter-v0",
+    entry_point="mg_envs.pick_clutter.env:PickClutterEnv",  # one pick per episode: it terminates itself
+    kwargs={"level": "easy", "mugs": "train"},
+)

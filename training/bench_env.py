@@ -37,7 +37,7 @@ def raw_mj_steps_per_second(env: gym.Env, steps: int, seed: int) -> float:
     model, data = arm.model, copy.copy(arm.data)
     mujoco.mj_forward(model, data)
     if hasattr(arm, "actuator_ids"):
-        data.ctrl[arm.actuator_ids] = data.qfrc_bias[arm.dof_ids]
+        data.ctrl[arm.actuator_ids] = data.qfrc_bias[arm.arm_dof_ids]  # one motor per arm joint
     start = time.perf_counter()
     for _ in range(steps):
         mujoco.mj_step(model, data)

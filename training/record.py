@@ -44,7 +44,10 @@ def record_episode(
         recording.policy_seconds += time.perf_counter() - start
         obs, _, terminated, truncated, recording.info = env.step(action)
         recording.steps = step
-        if step % frame_every == 0:
+        within = getattr(env.unwrapped, "step_frames", None)
+        if within:  # an env whose one step is a whole motion keeps its own frames (mg/PickClutter-v0)
+            recording.frames.extend(within)
+        elif step % frame_every == 0:
             recording.frames.append(env.render())
         if terminated or truncated or (stop_on_success and recording.info.get("success")):
             break
@@ -91,10 +94,11 @@ def record(
             raise UsageError(f"policy {policy!r} with {policy_kwargs or {}}: {error}") from None
         obs, _ = env.reset(seed=seed)
         recording = record_episode(env, controller, obs, max_steps, frame_every)
-        dt = control_dt_of(env)
+        dt = getattr(env.unwrapped, "step_seconds", None) or control_dt_of(env)
+        seconds_per_frame = getattr(env.unwrapped, "step_frame_seconds", None) or frame_every * dt
     finally:
         env.close()
-    write_gif(recording.frames, out, frame_every * dt)
+    write_gif(recording.frames, out, seconds_per_frame)
     write_strip(recording.frames, out.with_suffix(".png"))
     return {
         "env": env_id,

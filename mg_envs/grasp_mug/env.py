@@ -35,13 +35,12 @@ import torch
 
 from mg_envs.core.rendering import SceneRenderer, check_image_size, check_render_mode
 from mg_envs.core.validation import validated_action
-from mg_envs.grasp_mug.family import RANGES, mug_family, split
+from mg_envs.grasp_mug.family import RANGES, mug_family, mug_set
 from mg_envs.grasp_mug.grasp_check import CLOSE_S, HOLD_S, LIFT_S, SHAKE_S, GraspChecker
 from mg_envs.grasp_mug.mug import HANDLE_STYLES, MugShape
 from mg_envs.lie import so3
 
 REACH = 0.25  # m
-MUG_SETS = ("train", "held-out", "all")
 CAMERA = {"lookat": (0.0, 0.0, 0.06), "distance": 0.55, "azimuth": 135.0, "elevation": -25.0}
 
 
@@ -81,7 +80,8 @@ def mug_features(mug: MugShape) -> np.ndarray:
     ])  # fmt: skip
 
 
-def _feature_bounds() -> tuple[np.ndarray, np.ndarray]:
+def mug_feature_bounds() -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) of `mug_features` over the family's ranges."""
     top = RANGES["height"][1]
     low = [RANGES["radius"][0], RANGES["height"][0], RANGES["wall_thickness"][0], RANGES["base_thickness"][0],
            RANGES["handle_reach"][0], 0.0, 0.0, RANGES["handle_thickness"][0], -1.0, -1.0, 0.0]  # fmt: skip
@@ -115,19 +115,14 @@ class GraspMugEnv(gym.Env):
         width: int = 480,
         height: int = 480,
     ):
-        if mugs not in MUG_SETS:
-            raise ValueError(f"mugs must be one of {MUG_SETS}, got {mugs!r}")
+        family = mug_family(family_size, family_seed)
+        indices = mug_set(family, mugs)
         check_render_mode(render_mode, self.metadata["render_modes"])
         check_image_size(width, height)
-        family = mug_family(family_size, family_seed)
-        training, held_out = split(family)
-        indices = {"train": training, "held-out": held_out, "all": list(range(family_size))}[mugs]
-        if not indices:
-            raise ValueError(f"a family of {family_size} mugs has no {mugs!r} mugs (1 in 5 is held out)")
         self.mugs, self.family, self.family_seed = mugs, family, family_seed
         self.indices = indices
         self.render_mode, self.width, self.height = render_mode, int(width), int(height)
-        low, high = _feature_bounds()
+        low, high = mug_feature_bounds()
         self.observation_space = gym.spaces.Box(low, high, dtype=np.float64)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(6,), dtype=np.float32)
         self._checkers: dict[int, GraspChecker] = {}

@@ -42,6 +42,8 @@ class DirectOSC(MacroStepWrapper):
         inner = env.unwrapped
         if getattr(inner, "control", None) != "acceleration" or not hasattr(inner, "robot"):
             raise TypeError(f"DirectOSC needs an arm env with joint-acceleration control, got {type(inner).__name__}")
+        if env.action_space.shape != (len(inner.robot.arm_joint_names),):
+            raise TypeError(f"DirectOSC needs an action of the arm's joint accelerations, got {env.action_space}")
         if not (max_speed > 0 and tracking_gain > 0):
             raise ValueError(f"need max_speed > 0 and tracking_gain > 0, got {max_speed}, {tracking_gain}")
         self.max_speed = float(max_speed)

@@ -22,6 +22,9 @@ def env_class(env_id):
 
 
 GOAL_ENV_IDS = [env_id for env_id in ENV_IDS if issubclass(env_class(env_id), GoalEnv)]
+# random-action steps of the long rollouts: 4000 (gymnasium) and 400 (torchrl), fewer where every
+# step is a whole episode of seconds of physics and a new scene (mg/PickClutter-v0: a pick, 6 s)
+LONG_ROLLOUT_STEPS = {"mg/PickClutter-v0": 60}
 
 
 def rollout(env, seed, steps=30):
@@ -103,7 +106,7 @@ def test_long_random_rollouts_stay_inside_the_observation_space(env_id):
     obs, _ = env.reset(seed=0)
     env.action_space.seed(0)
     outside = 0
-    for _ in range(4000):
+    for _ in range(LONG_ROLLOUT_STEPS.get(env_id, 4000)):
         outside += not env.observation_space.contains(obs)
         obs, _, terminated, truncated, _ = env.step(env.action_space.sample())
         if terminated or truncated:
@@ -118,7 +121,7 @@ def test_torchrl_rollout_stays_inside_the_specs(env_id):
 
     env = GymEnv(env_id)
     env.set_seed(0)
-    rollout = env.rollout(400, break_when_any_done=False)
+    rollout = env.rollout(LONG_ROLLOUT_STEPS.get(env_id, 400), break_when_any_done=False)
     assert env.full_observation_spec.is_in(rollout["next"].select(*env.full_observation_spec.keys(True, True)))
     env.close()
 

@@ -55,6 +55,8 @@ def test_the_checkers_pass_and_the_spec_rebuilds_the_wrapper():
 def test_bad_uses_are_rejected():
     with pytest.raises(TypeError, match="joint-acceleration control"):
         DirectOSC(gym.make("mg/SE2Peg-v0"))
+    with pytest.raises(TypeError, match="action of the arm's joint accelerations"):
+        DirectOSC(gym.make("mg/PickClutter-v0"))  # an ArmEnv whose action is a whole trajectory
     with pytest.raises(ValueError, match="max_speed > 0"):
         make(max_speed=0.0)
     env = make()

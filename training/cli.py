@@ -411,6 +411,34 @@ def cmd_eval_grasp(args: argparse.Namespace) -> None:
     print("wrote " + ", ".join(map(str, written)))
 
 
+def cmd_eval_pick(args: argparse.Namespace) -> None:
+    from pathlib import Path
+
+    from mg_envs.pick_clutter.scene import LEVELS
+    from mg_policies.pick.policy import METHODS
+    from training.arguments import parse_list, positive_int_list
+    from training.eval_pick import pick_jobs, plot_pick_results, run_pick, summarise
+    from training.report import report, run_metadata
+    from training.runner import run_jobs, runner_kwargs
+
+    methods = parse_list(args.methods, METHODS, "methods")
+    particles = positive_int_list(args.particles, "--particles")
+    levels = parse_list(args.levels, tuple(LEVELS), "levels")
+    checkpoint, _, _ = grasp_checkpoint(args.checkpoint)
+    out = Path(args.out or (Path(args.json).with_suffix("") if args.json else "runs/pick"))
+    jobs = pick_jobs(
+        methods, particles, levels, args.episodes, args.seed, checkpoint, out, args.baseline_iterations, args.workers
+    )
+    results = run_jobs(run_pick, jobs, desc="picks", unit="pick", count_successes=True, **runner_kwargs(args))
+    rows = summarise(results)
+    meta = run_metadata(
+        args.seed, checkpoint=str(checkpoint), out=str(out), baseline_iterations=args.baseline_iterations
+    )
+    report("eval pick", rows, meta, args.json)
+    plot_pick_results(rows, out / "pick_results.png")
+    print(f"wrote {out / 'pick_results.png'}")
+
+
 def cmd_train_agent(args: argparse.Namespace) -> None:
     from training.arguments import json_object
     from training.train_agent import RunConfig, train_agent
@@ -762,6 +790,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_job_arguments(grasp_eval)
     grasp_eval.set_defaults(run=cmd_eval_grasp)
+
+    pick_eval = experiments.add_parser(
+        "pick", help="joint grasp-and-motion optimisation against the decoupled baseline in clutter (thesis Fig. 5.5)"
+    )
+    pick_eval.add_argument(
+        "--methods", default="joint-dif,decoupled,joint-classifier", help="comma-separated (default all three)"
+    )
+    pick_eval.add_argument("--particles", default="5,10,25,50,100,200,400,800", help="particle counts")
+    pick_eval.add_argument("--levels", default="easy,medium,hard", help="clutter levels (default all three)")
+    pick_eval.add_argument("--episodes", type=positive_int, default=50, help="layouts per level (default 50)")
+    pick_eval.add_argument("--checkpoint", default=None, help="an mg train grasp-dif checkpoint (default the shipped)")
+    pick_eval.add_argument("--out", default=None, help="figure and classifier (default runs/pick, or --json's stem)")
+    pick_eval.add_argument(
+        "--baseline-iterations", type=positive_int, default=10000, help="the classifier's training iterations"
+    )
+    add_job_arguments(pick_eval)
+    pick_eval.set_defaults(run=cmd_eval_pick)
 
     policy = experiments.add_parser("policy", help="reload an agent trained by mg train and run it")
     policy.add_argument("folder", metavar="DIR", help="the run's folder (mg train's --out)")

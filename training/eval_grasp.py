@@ -54,6 +54,21 @@ def test_grasps(job: GraspTestJob) -> dict:
     return {"model": job.model, "mug": job.mug, "success": success, "emd": grasp_emd(job.poses, job.reference)}
 
 
+def train_dataset_classifier(
+    dif: GraspDiF, data: GraspDataset, training: list[int], settings: baselines.BaselineSettings, progress: bool
+) -> baselines.GraspClassifier:
+    """The grasp classifier on DiF's codes of the training mugs: their tested grasps, random
+    poses and successes moved into collision (`mg_policies.grasp.baselines.train_classifier`)."""
+    codes = dif.codes.weight.detach()
+    successes = [data.poses[i][data.success[i]] for i in training]
+    tested = [data.poses[i] for i in training]
+    outcomes = [data.success[i].astype(float) for i in training]
+    rng = np.random.default_rng(settings.seed)
+    collisions = [baselines.collision_negatives(data.mugs[i], s, rng) for i, s in zip(training, successes)]
+    classifier, _ = baselines.train_classifier(codes, tested, outcomes, settings, collisions, progress)
+    return classifier
+
+
 class Samplers:
     """The samplers of `models` (some of `MODELS`) on a mug's shape code; the baselines they
     need are trained on the training mugs and saved in OUT/baselines.pt."""
@@ -77,11 +92,7 @@ class Samplers:
             self.vae, _ = baselines.train_vae(codes, successes, settings, progress)
             trained["vae"] = self.vae.state_dict()
         if {"classifier", "vae-refine"} & set(models):
-            tested = [data.poses[i] for i in training]
-            outcomes = [data.success[i].astype(float) for i in training]
-            rng = np.random.default_rng(settings.seed)
-            collisions = [baselines.collision_negatives(data.mugs[i], s, rng) for i, s in zip(training, successes)]
-            self.classifier, _ = baselines.train_classifier(codes, tested, outcomes, settings, collisions, progress)
+            self.classifier = train_dataset_classifier(dif, data, training, settings, progress)
             trained["classifier"] = self.classifier.state_dict()
         if trained:
             out.mkdir(parents=True, exist_ok=True)
@@ -100,6 +111,19 @@ class Samplers:
         return poses.detach().numpy()
 
 
+def checkpoint_dataset(info: dict, workers: int = 1, progress: bool = True) -> tuple[GraspDataset, list, list]:
+    """(dataset, training mugs, held-out mugs) of a DiF checkpoint's `info`, the dataset generated
+    by `workers` processes where it is not cached."""
+    dataset = info["dataset"]
+    data = grasp_dataset(
+        dataset["count"], dataset["grasps_per_mug"], dataset["seed"], workers=workers, progress=progress
+    )
+    training, held_out = data.split()
+    if training != list(info["training_mugs"]):
+        raise ValueError(f"the checkpoint's training mugs {info['training_mugs']} are not its dataset's {training}")
+    return data, training, held_out
+
+
 def grasp_jobs(
     dif: GraspDiF,
     info: dict,
@@ -116,13 +140,7 @@ def grasp_jobs(
     """Sample every model's grasps on every mug of `objects` (module docstring); `workers`
     processes generate the dataset if it is not cached; `dif_dtype` names DiF's matrix products'
     dtype (`MATMUL_DTYPES`)."""
-    dataset = info["dataset"]
-    data = grasp_dataset(
-        dataset["count"], dataset["grasps_per_mug"], dataset["seed"], workers=workers, progress=progress
-    )
-    training, held_out = data.split()
-    if training != list(info["training_mugs"]):
-        raise ValueError(f"the checkpoint's training mugs {info['training_mugs']} are not its dataset's {training}")
+    data, training, held_out = checkpoint_dataset(info, workers, progress)
     settings = baselines.BaselineSettings(iterations=baseline_iterations, seed=seed)
     samplers = Samplers(models, dif, data, training, out, settings, progress, dif_dtype)
     mugs = held_out if objects == "held-out" else training

@@ -23,7 +23,10 @@ ENV_POLICIES: dict[str, dict[str, str]] = {
     "mg/SE3Pour-v0": {"field": "mg_policies.iflow.arm_policy:arm_field_policy"},
     "mg/PuckHit-v0": {"strike": "mg_policies.arm.strike:puck_strike_policy"},
     "mg/GraspMug-v0": {"dif": "mg_policies.grasp.policy:dif_grasp_policy"},
-    "mg/PickClutter-v0": {"joint-dif": "mg_policies.pick.policy:joint_dif_policy"},
+    "mg/PickClutter-v0": {
+        "joint-dif": "mg_policies.pick.policy:joint_dif_policy",
+        "decoupled": "mg_policies.pick.policy:decoupled_policy",
+    },
 }
 
 

@@ -35,13 +35,26 @@ import torch
 
 from mg_envs.core.rendering import SceneRenderer, check_image_size, check_render_mode
 from mg_envs.core.validation import validated_action
-from mg_envs.grasp_mug.family import RANGES, mug_family, mug_set
+from mg_envs.grasp_mug.family import RANGES, mug_family, split
 from mg_envs.grasp_mug.grasp_check import CLOSE_S, HOLD_S, LIFT_S, SHAKE_S, GraspChecker
 from mg_envs.grasp_mug.mug import HANDLE_STYLES, MugShape
 from mg_envs.lie import so3
 
 REACH = 0.25  # m
+MUG_SETS = ("train", "held-out", "all")
 CAMERA = {"lookat": (0.0, 0.0, 0.06), "distance": 0.55, "azimuth": 135.0, "elevation": -25.0}
+
+
+def mug_set(family: list[MugShape], mugs: str) -> list[int]:
+    """The indices of a family's `mugs`: "train", "held-out" or "all"; ValueError for another
+    name or a set the family leaves empty."""
+    if mugs not in MUG_SETS:
+        raise ValueError(f"mugs must be one of {MUG_SETS}, got {mugs!r}")
+    training, held_out = split(family)
+    indices = {"train": training, "held-out": held_out, "all": list(range(len(family)))}[mugs]
+    if not indices:
+        raise ValueError(f"a family of {len(family)} mugs has no {mugs!r} mugs (1 in 5 is held out)")
+    return indices
 
 
 def reference_pose(mug: MugShape) -> np.ndarray:

@@ -26,7 +26,6 @@ RANGES = {
 }
 HANDLE_SPAN = (0.45, 0.7)  # the handle's height span as a share of the mug's height
 HELD_OUT_EVERY = 5
-MUG_SETS = ("train", "held-out", "all")
 
 
 def random_mug(rng: np.random.Generator) -> MugShape:
@@ -54,18 +53,6 @@ def mug_family(count: int, seed: int = 0) -> list[MugShape]:
 
 def is_held_out(index: int) -> bool:
     return index % HELD_OUT_EVERY == HELD_OUT_EVERY - 1
-
-
-def mug_set(family: list[MugShape], mugs: str) -> list[int]:
-    """The indices of a family's `mugs`: "train", "held-out" or "all"; ValueError for another
-    name or a set the family leaves empty."""
-    if mugs not in MUG_SETS:
-        raise ValueError(f"mugs must be one of {MUG_SETS}, got {mugs!r}")
-    training, held_out = split(family)
-    indices = {"train": training, "held-out": held_out, "all": list(range(len(family)))}[mugs]
-    if not indices:
-        raise ValueError(f"a family of {len(family)} mugs has no {mugs!r} mugs (1 in 5 is held out)")
-    return indices
 
 
 def split(mugs: list[MugShape]) -> tuple[list[int], list[int]]:

@@ -61,8 +61,8 @@ from mg_envs.core.arm_env import ArmEnv
 from mg_envs.core.rendering import check_image_size, check_render_mode
 from mg_envs.core.scene import geom_ids
 from mg_envs.core.validation import validated_action
-from mg_envs.grasp_mug.env import mug_feature_bounds, mug_features
-from mg_envs.grasp_mug.family import mug_family, mug_set
+from mg_envs.grasp_mug.env import mug_feature_bounds, mug_features, mug_set
+from mg_envs.grasp_mug.family import mug_family
 from mg_envs.grasp_mug.mug import MugShape
 from mg_envs.pick_clutter.scene import LEVELS, MUG_REGION, Layout, pick_scene, sample_layout
 from mg_envs.robots import load_robot

@@ -27,7 +27,9 @@ H_w^o the mug's pose and q_0 the start:
   h = `MOVE_S` / T the env's time per segment: a trajectory the servo can follow within the
   joints' velocity limits (its cubic's speed peaks above the segment's mean);
 - `smoothness`: ½ ‖A (τ − μ)‖², the smooth prior's energy (`mg_policies.pick.prior`);
-- `limits`: Σ relu(distance past the joint range shrunk by `LIMIT_MARGIN`)² / LIMIT_MARGIN².
+- `limits`: Σ relu(distance past the joint range shrunk by `LIMIT_MARGIN`)² / LIMIT_MARGIN²;
+- `preference`: 1 − ⟨z, d⟩, z the palm's approach axis at q_T and d a preferred approach
+  direction (unit, the mug's frame), where one is given (`GraspCost`'s grasp-region choice).
 """
 
 from __future__ import annotations
@@ -67,6 +69,7 @@ class CostWeights:
     smoothness: float = 3.0
     limits: float = 30.0
     speed: float = 30.0
+    preference: float = 0.0
     margin: float = 0.02
 
 
@@ -116,11 +119,17 @@ class PickCosts:
         joint_low: torch.Tensor,
         joint_high: torch.Tensor,
         grasp_energy: GraspEnergy,
-        weights: CostWeights = CostWeights(),
+        weights: CostWeights | None = None,
+        preferred_approach: torch.Tensor | None = None,
     ):
         dtype, device = kinematics.sphere_radii.dtype, kinematics.sphere_radii.device
         start = start.to(dtype=dtype, device=device)
-        self.kinematics, self.start, self.grasp_energy, self.weights = kinematics, start, grasp_energy, weights
+        self.kinematics, self.start, self.grasp_energy = kinematics, start, grasp_energy
+        self.weights = weights or CostWeights()
+        self.preferred_approach = None
+        if preferred_approach is not None:
+            direction = torch.as_tensor(preferred_approach, dtype=dtype, device=device)
+            self.preferred_approach = direction / torch.linalg.norm(direction)
         self.mug_inverse = torch.linalg.inv(mug_pose)
         self.mug_center, self.mug_radius = mug_center, mug_radius
         self.obstacle_centers = torch.tensor([o.center for o in obstacles], dtype=dtype, device=device).reshape(-1, 3)
@@ -160,7 +169,12 @@ class PickCosts:
         costs["mug"] = _hinge(mug_gaps, margin).sum(dim=(1, 2))
         palms = self.kinematics.frame_pose(q[:, -3:], PALM_FRAME, joint_poses[:, -3:])  # q_{T-1}, halfway, q_T
         grasp, before = palms[:, 2], palms[:, 0]
-        costs["grasp"] = self.grasp_energy(self.mug_inverse @ grasp, phase)
+        in_mug = self.mug_inverse @ grasp
+        costs["grasp"] = self.grasp_energy(in_mug, phase)
+        if self.preferred_approach is None:
+            costs["preference"] = torch.zeros_like(costs["grasp"])
+        else:
+            costs["preference"] = 1.0 - in_mug[:, :3, 2] @ self.preferred_approach
         tcp = grasp[:, :3, 3] + TCP_OFFSET * grasp[:, :3, 2]
         outside = torch.relu(torch.linalg.norm(tcp - self.mug_center, dim=-1) - self.mug_radius)
         costs["reach"] = (outside / REACH_SCALE) ** 2
@@ -184,7 +198,7 @@ class PickCosts:
         gaps = distances.reshape(*centers.shape[:-1], -1) - radii[:, None] - self.obstacle_radii
         return _hinge(gaps, self.weights.margin).sum(dim=(1, 2, 3))
 
-    def total(self, trajectories: torch.Tensor, phase: float) -> torch.Tensor:
-        """J(τ, k) = Σ ω_j c_j (P,)."""
-        weights = asdict(self.weights)
+    def total(self, trajectories: torch.Tensor, phase: float, weights: CostWeights | None = None) -> torch.Tensor:
+        """J(τ, k) = Σ ω_j c_j (P,), with the constructor's weights or `weights`."""
+        weights = asdict(weights or self.weights)
         return sum(weights[name] * cost for name, cost in self.costs(trajectories, phase).items())

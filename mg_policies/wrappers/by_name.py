@@ -7,10 +7,11 @@ import gymnasium as gym
 from mg_policies.wrappers.cep_action import CEPAction
 from mg_policies.wrappers.cep_velocity import CEPVelocity
 from mg_policies.wrappers.direct_osc import DirectOSC
+from mg_policies.wrappers.grasp_cost import GraspCost
 from mg_policies.wrappers.iflow_goal import IFlowGoal
 from mg_policies.wrappers.residual_osc import ResidualOSC
 
-WRAPPER_NAMES = ("none", "cep", "direct-osc", "residual-osc", "iflow-goal")
+WRAPPER_NAMES = ("none", "cep", "direct-osc", "residual-osc", "iflow-goal", "grasp-cost")
 
 
 def structured_wrapper(name: str, env: gym.Env, **kwargs) -> gym.Env:
@@ -18,7 +19,8 @@ def structured_wrapper(name: str, env: gym.Env, **kwargs) -> gym.Env:
 
     `cep` is CEP conditioned by the agent: `CEPVelocity` (ψ, the tip's velocity) on
     `mg/PuckHit-v0`, `CEPAction` (a target offset and metric scale) on `mg/CageReach-v0`;
-    `direct-osc` `DirectOSC`, `residual-osc` `ResidualOSC`, `iflow-goal` `IFlowGoal`; `none`
+    `direct-osc` `DirectOSC`, `residual-osc` `ResidualOSC`, `iflow-goal` `IFlowGoal`,
+    `grasp-cost` `GraspCost` (on `mg/PickClutter-v0`); `none`
     leaves the env as it is (the agent acts on its native action space).
     """
     if name not in WRAPPER_NAMES:
@@ -30,5 +32,11 @@ def structured_wrapper(name: str, env: gym.Env, **kwargs) -> gym.Env:
     if name == "cep":
         wrapper = CEPVelocity if hasattr(env.unwrapped, "puck_position") else CEPAction
     else:
-        wrapper = {"direct-osc": DirectOSC, "residual-osc": ResidualOSC, "iflow-goal": IFlowGoal}[name]
+        wrappers = {
+            "direct-osc": DirectOSC,
+            "residual-osc": ResidualOSC,
+            "iflow-goal": IFlowGoal,
+            "grasp-cost": GraspCost,
+        }
+        wrapper = wrappers[name]
     return wrapper(env, **kwargs)

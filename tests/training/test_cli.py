@@ -26,7 +26,8 @@ def test_list_prints_the_registered_ids(capsys):
 
 
 def test_bench_env_rows(tmp_path):
-    main(["bench", "env", "--steps", "50", "--json", str(tmp_path / "env.json")])
+    wrappers = "cep,direct-osc,residual-osc,iflow-goal"  # grasp-cost plans a pick per step: its own test
+    main(["bench", "env", "--steps", "50", "--wrappers", wrappers, "--json", str(tmp_path / "env.json")])
     rows = read(tmp_path / "env.json")
     by_env = {row["env"]: row for row in rows if row["wrapper"] == "none"}
     assert set(by_env) >= {"mg/CageReach-v0", "mg/S2VectorField-v0"}
@@ -142,6 +143,10 @@ def test_bench_cep_ablation_counts_successes_per_setting(tmp_path):
         (["eval", "grasp", "--objects", "all"], "eval grasp: argument --objects: invalid choice: 'all'"),
         (["eval", "grasp", "--checkpoint", "no.pt"], "no checkpoint file at no.pt"),
         (["bench", "grasp-sampling", "--checkpoint", "no.pt"], "no checkpoint file at no.pt"),
+        (["eval", "pick", "--methods", "joint-vae"], "unknown methods ['joint-vae']"),
+        (["eval", "pick", "--levels", "extreme"], "unknown levels ['extreme']"),
+        (["eval", "pick", "--particles", "0"], "--particles must be integers >= 1, got '0'"),
+        (["eval", "pick", "--episodes", "0"], "eval pick: argument --episodes: must be an integer >= 1"),
         (["eval", "grasp", "--grasps-per-object", "0"], "eval grasp: argument --grasps-per-object: must be an"),
         (["train", "grasp-dif", "--out", "x", "--iterations", "0"], "train grasp-dif: argument --iterations: must be"),
         (["train", "grasp-dif"], "train grasp-dif: the following arguments are required: --out"),
@@ -333,3 +338,16 @@ def test_bench_grasp_sampling_rejects_an_unknown_dtype(capsys):
         main(["bench", "grasp-sampling", "--dtypes", "float16"])
     assert exit_info.value.code == 2
     assert "mg: error: unknown dtypes ['float16']" in capsys.readouterr().err
+
+
+def test_eval_pick_rows_and_figure(tmp_path, one_torch_thread):
+    out = tmp_path / "pick.json"
+    args = ["--methods", "joint-dif,decoupled", "--particles", "5", "--levels", "easy", "--episodes", "1"]
+    main(["eval", "pick", *args, "--json", str(out)])
+    rows = read(out)
+    assert [(row["method"], row["particles"], row["level"], row["episodes"]) for row in rows] == [
+        ("joint-dif", 5, "easy", 1),
+        ("decoupled", 5, "easy", 1),
+    ]
+    assert all(0 <= row["success"] <= 1 and row["plan_time_s"] > 0 for row in rows)
+    assert iio.imread(tmp_path / "pick" / "pick_results.png").ndim == 3

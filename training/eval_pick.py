@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import functools
 import statistics
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -66,15 +65,12 @@ def run_pick(job: PickJob) -> dict:
     env = _env(job.level)
     episode_seed = 1000 * job.seed + job.episode
     env.reset(seed=episode_seed)
-    planner.code(env)
-    start = time.perf_counter()
     waypoints = planner.plan(env, torch.Generator().manual_seed(episode_seed))
-    plan_seconds = time.perf_counter() - start
     _, _, _, _, info = env.step(waypoints_to_action(waypoints, env.joint_low, env.joint_high))
     return {
         "method": job.method, "particles": job.particles, "level": job.level, "episode": job.episode,
         "success": bool(info["success"]), "obstacle_contact": info["obstacle_contacts"] > 0,
-        "plan_time_s": plan_seconds,
+        "plan_time_s": planner.plan_seconds,
     }  # fmt: skip
 
 

@@ -57,6 +57,8 @@ MIN_FEASIBLE_GRASPS = 2
 RIM_AZIMUTHS, RIM_TILTS = 16, (0.0, math.pi / 6, math.pi / 3)
 GRASP_CLEARANCE = 0.01  # m between the spheres of a feasible grasp and any obstacle or the table
 MAX_DRAWS = 200
+TCP_IN_PALM = np.eye(4)  # the tool centre point in the palm's frame
+TCP_IN_PALM[2, 3] = TCP_OFFSET
 TABLE_FROM_JOINT = 2  # pinocchio joint id from which the spheres move over the table
 
 
@@ -121,19 +123,30 @@ def spheres_clear(robot: Robot, centers: np.ndarray, obstacles: tuple[Obstacle, 
     return True
 
 
+def reachable_configurations(
+    robot: Robot, mug_pose: np.ndarray, palms: np.ndarray, start, obstacles, tolerance: float, clearance: float
+) -> tuple[list[np.ndarray], list[int]]:
+    """(configurations (9,: arm, then both fingers open), indices) of the palm poses (N, 4, 4,
+    the mug's frame at `mug_pose`) whose inverse kinematics from the arm's `start` (7,) brings
+    the tool centre point within `tolerance` of theirs with the robot's spheres `clearance`
+    from the obstacles and the table."""
+    initial = np.concatenate([start, [0.04, 0.04]])
+    configurations, indices = [], []
+    for index, palm in enumerate(palms):
+        q, error = robot.inverse_kinematics(mug_pose @ palm @ TCP_IN_PALM, initial)
+        if error < tolerance and spheres_clear(robot, robot.sphere_centers(q), obstacles, clearance):
+            configurations.append(q)
+            indices.append(index)
+    return configurations, indices
+
+
 def feasible_rim_grasps(robot: Robot, layout: Layout, mug: MugShape) -> list[np.ndarray]:
     """The arm configurations (9,: arm, then both fingers open) of the rim grasps that can be
     reached clear of the obstacles and the table (module docstring)."""
-    mug_pose = layout.mug_pose()
-    start = np.concatenate([layout.start, [0.04, 0.04]])
-    tcp_offset = np.eye(4)
-    tcp_offset[2, 3] = TCP_OFFSET
-    feasible = []
-    for palm in rim_grasps(mug):
-        q, error = robot.inverse_kinematics(mug_pose @ palm @ tcp_offset, start)
-        if error < 1e-4 and spheres_clear(robot, robot.sphere_centers(q), layout.obstacles, GRASP_CLEARANCE):
-            feasible.append(q)
-    return feasible
+    palms = rim_grasps(mug)
+    return reachable_configurations(
+        robot, layout.mug_pose(), palms, layout.start, layout.obstacles, 1e-4, GRASP_CLEARANCE
+    )[0]
 
 
 def _sphere_inside(rng: np.random.Generator, region) -> np.ndarray:

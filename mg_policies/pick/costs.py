@@ -140,10 +140,9 @@ class PickCosts:
         self.lift = torch.tensor([0.0, 0.0, LIFT], dtype=dtype, device=device)
         self.low, self.high = joint_low + LIMIT_MARGIN, joint_high - LIMIT_MARGIN
         self.fingers_open = torch.full((2,), 0.04, dtype=dtype, device=device)
-        velocity_limits = torch.as_tensor(
+        self.velocity_limits = torch.as_tensor(
             kinematics.robot.velocity_limits[: start.shape[-1]], dtype=dtype, device=device
         )
-        self.velocity_limits = velocity_limits
 
     def checked_configurations(self, trajectories: torch.Tensor) -> torch.Tensor:
         """(P, 2T, 7): each waypoint and the point halfway to it from the previous one (q_0 first)."""

@@ -23,8 +23,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import torch
 
-from mg_envs.grasp_mug.grasp_check import TCP_OFFSET
-from mg_envs.pick_clutter.scene import spheres_clear
+from mg_envs.pick_clutter.scene import reachable_configurations
 from mg_policies.pick.costs import PickCosts
 from mg_policies.pick.prior import acceleration_matrix
 
@@ -43,18 +42,12 @@ class ChompSettings:
 
 
 def reachable_grasps(robot, mug_pose: np.ndarray, palms: np.ndarray, start: np.ndarray, obstacles) -> tuple:
-    """(configurations (K, 7), kept indices) of the palm poses (N, 4, 4, mug frame) whose IK
+    """(arm configurations (K, 7), kept indices) of the palm poses (N, 4, 4, mug frame) whose IK
     from `start` (7,) reaches them clear of the obstacles and the table (module docstring)."""
-    tcp_offset = np.eye(4)
-    tcp_offset[2, 3] = TCP_OFFSET
-    initial = np.concatenate([start, [0.04, 0.04]])
-    configurations, kept = [], []
-    for index, palm in enumerate(palms):
-        q, error = robot.inverse_kinematics(mug_pose @ palm @ tcp_offset, initial)
-        if error < IK_TOLERANCE and spheres_clear(robot, robot.sphere_centers(q), obstacles, IK_CLEARANCE):
-            configurations.append(q[:7])
-            kept.append(index)
-    return np.asarray(configurations).reshape(-1, 7), kept
+    configurations, kept = reachable_configurations(
+        robot, mug_pose, palms, start, obstacles, IK_TOLERANCE, IK_CLEARANCE
+    )
+    return np.asarray([q[:7] for q in configurations]).reshape(-1, 7), kept
 
 
 def chomp(costs: PickCosts, goals: torch.Tensor, waypoints: int, settings: ChompSettings) -> tuple:

@@ -20,6 +20,7 @@ import numpy as np
 import torch
 
 from mg_envs.pick_clutter.env import WAYPOINTS, waypoints_to_action
+from mg_envs.pick_clutter.scene import TCP_IN_PALM
 from mg_policies.arm.batched_kinematics import BatchedKinematics
 from mg_policies.common.langevin import AnnealedSchedule
 from mg_policies.grasp.checkpoint import load_grasp_dif, shipped_checkpoint
@@ -62,6 +63,7 @@ class PickPlanner:
             raise ValueError("joint-classifier needs a grasp classifier")
         self.method, self.particles, self.model, self.classifier = method, particles, model, classifier
         self.training, self.seed, self._codes = list(training_mugs), seed, {}
+        self.plan_seconds = float("nan")
 
     def code(self, env) -> torch.Tensor:
         mug = env.layout.mug_index
@@ -73,10 +75,18 @@ class PickPlanner:
         self, env, generator: torch.Generator, weights: CostWeights | None = None, preferred_approach=None
     ) -> np.ndarray:
         """The waypoints (T, 7) of the plan; `weights` and `preferred_approach` reshape the
-        joint methods' cost (`PickCosts`)."""
-        code = self.code(env)
+        joint methods' cost (`PickCosts`). Its seconds, without fitting a new mug's code, are
+        in `plan_seconds`."""
+        code = self.code(env)  # fitted once per held-out mug, not timed
+        start = time.perf_counter()
         if self.method == "decoupled":
-            return self._decoupled(env, code, generator)
+            waypoints = self._decoupled(env, code, generator)
+        else:
+            waypoints = self._joint(env, code, generator, weights, preferred_approach)
+        self.plan_seconds = time.perf_counter() - start
+        return waypoints
+
+    def _joint(self, env, code: torch.Tensor, generator: torch.Generator, weights, preferred_approach) -> np.ndarray:
         energy = (
             dif_grasp_energy(self.model, code)
             if self.method == "joint-dif"
@@ -97,10 +107,8 @@ class PickPlanner:
         )
         settings = ChompSettings()
         if not kept:  # nothing reachable: towards the lowest-energy grasp's nearest configuration
-            tcp = np.eye(4)
-            tcp[2, 3] = 0.1
             best = palms.numpy()[int(np.argmin(energies))]
-            q, _ = env.robot.inverse_kinematics(layout.mug_pose() @ best @ tcp, np.r_[layout.start, 0.04, 0.04])
+            q, _ = env.robot.inverse_kinematics(layout.mug_pose() @ best @ TCP_IN_PALM, np.r_[layout.start, 0.04, 0.04])
             configurations, kept = q[None, :7], [int(np.argmin(energies))]
         order = np.argsort(energies[kept])[: settings.candidates]
         goals = torch.as_tensor(configurations[order])
@@ -113,15 +121,15 @@ class PickPolicy:
 
     def __init__(self, env: gym.Env, planner: PickPlanner, seed: int):
         self.env, self.planner, self.seed, self._calls = env.unwrapped, planner, seed, 0
-        self.plan_seconds = float("nan")
+
+    @property
+    def plan_seconds(self) -> float:
+        return self.planner.plan_seconds
 
     def __call__(self, obs) -> np.ndarray:
-        self.planner.code(self.env)  # fitted once per held-out mug, not timed
         generator = torch.Generator().manual_seed(self.seed * 100003 + self._calls)
         self._calls += 1
-        start = time.perf_counter()
         waypoints = self.planner.plan(self.env, generator)
-        self.plan_seconds = time.perf_counter() - start
         return waypoints_to_action(waypoints, self.env.joint_low, self.env.joint_high)
 
 

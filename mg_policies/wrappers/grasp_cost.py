@@ -20,7 +20,6 @@ runs the planned trajectory in the env: one pick per step, the env's reward, ter
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import asdict, replace
 
 import gymnasium as gym
@@ -75,17 +74,18 @@ class GraspCost(gym.Wrapper, gym.utils.RecordConstructorArgs):
         model, info, _ = load_grasp_dif(checkpoint or shipped_checkpoint())
         self.planner = PickPlanner("joint-dif", particles, model, info["training_mugs"], seed=seed)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(6,), dtype=np.float32)
-        self.plan_seconds = float("nan")
+
+    @property
+    def plan_seconds(self) -> float:
+        """The last plan's seconds (out of `info`, so that a seeded step's info stays the same)."""
+        return self.planner.plan_seconds
 
     def step(self, action):
         action = validated_action(action, self.action_space.shape)
         weights, preferred = action_weights(action)
         inner = self.env.unwrapped
-        self.planner.code(inner)
         generator = torch.Generator().manual_seed(int(inner.np_random.integers(2**62)))
-        start = time.perf_counter()
         waypoints = self.planner.plan(inner, generator, weights, preferred)
-        self.plan_seconds = time.perf_counter() - start
         obs, reward, terminated, truncated, info = self.env.step(
             waypoints_to_action(waypoints, inner.joint_low, inner.joint_high)
         )

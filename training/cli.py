@@ -423,12 +423,16 @@ def cmd_eval_pick(args: argparse.Namespace) -> None:
 
     methods = parse_list(args.methods, METHODS, "methods")
     particles = positive_int_list(args.particles, "--particles")
+    decoupled = None
+    if args.decoupled_particles is not None:
+        decoupled = positive_int_list(args.decoupled_particles, "--decoupled-particles")
     levels = parse_list(args.levels, tuple(LEVELS), "levels")
     checkpoint, _, _ = grasp_checkpoint(args.checkpoint)
     out = Path(args.out or (Path(args.json).with_suffix("") if args.json else "runs/pick"))
     jobs = pick_jobs(
-        methods, particles, levels, args.episodes, args.seed, checkpoint, out, args.baseline_iterations, args.workers
-    )
+        methods, particles, levels, args.episodes, args.seed, checkpoint, out, args.baseline_iterations, args.workers,
+        decoupled_particles=decoupled,
+    )  # fmt: skip
     results = run_jobs(run_pick, jobs, desc="picks", unit="pick", count_successes=True, **runner_kwargs(args))
     rows = summarise(results)
     meta = run_metadata(
@@ -798,6 +802,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--methods", default="joint-dif,decoupled,joint-classifier", help="comma-separated (default all three)"
     )
     pick_eval.add_argument("--particles", default="5,10,25,50,100,200,400,800", help="particle counts")
+    pick_eval.add_argument(
+        "--decoupled-particles", default=None, help="the decoupled baseline's grasp counts (default --particles)"
+    )
     pick_eval.add_argument("--levels", default="easy,medium,hard", help="clutter levels (default all three)")
     pick_eval.add_argument("--episodes", type=positive_int, default=50, help="layouts per level (default 50)")
     pick_eval.add_argument("--checkpoint", default=None, help="an mg train grasp-dif checkpoint (default the shipped)")

@@ -85,8 +85,11 @@ def pick_jobs(
     baseline_iterations: int = baselines.BaselineSettings.iterations,
     workers: int = 1,
     progress: bool = True,
+    decoupled_particles: list[int] | None = None,
 ) -> list[PickJob]:
-    """Every (method, particles, level, episode) job; trains the classifier first where asked."""
+    """Every (method, particles, level, episode) job, the decoupled baseline at
+    `decoupled_particles` grasps where given (its plans are cheaper: the thesis runs it to 800);
+    trains the classifier first where asked."""
     classifier = None
     if "joint-classifier" in methods:
         dif, info, _ = load_grasp_dif(checkpoint)
@@ -100,7 +103,7 @@ def pick_jobs(
         PickJob(method, count, level, episode, seed, str(checkpoint), classifier)
         for level in levels
         for method in methods
-        for count in particles
+        for count in ((decoupled_particles or particles) if method == "decoupled" else particles)
         for episode in range(episodes)
     ]
 

@@ -146,6 +146,7 @@ def test_bench_cep_ablation_counts_successes_per_setting(tmp_path):
         (["eval", "pick", "--methods", "joint-vae"], "unknown methods ['joint-vae']"),
         (["eval", "pick", "--levels", "extreme"], "unknown levels ['extreme']"),
         (["eval", "pick", "--particles", "0"], "--particles must be integers >= 1, got '0'"),
+        (["eval", "pick", "--decoupled-particles", "5,x"], "--decoupled-particles must be comma-separated integers"),
         (["eval", "pick", "--episodes", "0"], "eval pick: argument --episodes: must be an integer >= 1"),
         (["eval", "grasp", "--grasps-per-object", "0"], "eval grasp: argument --grasps-per-object: must be an"),
         (["train", "grasp-dif", "--out", "x", "--iterations", "0"], "train grasp-dif: argument --iterations: must be"),
@@ -342,12 +343,12 @@ def test_bench_grasp_sampling_rejects_an_unknown_dtype(capsys):
 
 def test_eval_pick_rows_and_figure(tmp_path, one_torch_thread):
     out = tmp_path / "pick.json"
-    args = ["--methods", "joint-dif,decoupled", "--particles", "5", "--levels", "easy", "--episodes", "1"]
-    main(["eval", "pick", *args, "--json", str(out)])
+    args = ["--methods", "joint-dif,decoupled", "--particles", "5", "--decoupled-particles", "3", "--levels", "easy"]
+    main(["eval", "pick", *args, "--episodes", "1", "--json", str(out)])
     rows = read(out)
     assert [(row["method"], row["particles"], row["level"], row["episodes"]) for row in rows] == [
         ("joint-dif", 5, "easy", 1),
-        ("decoupled", 5, "easy", 1),
+        ("decoupled", 3, "easy", 1),
     ]
     assert all(0 <= row["success"] <= 1 and row["plan_time_s"] > 0 for row in rows)
     assert iio.imread(tmp_path / "pick" / "pick_results.png").ndim == 3

@@ -93,6 +93,16 @@ def test_a_planned_pick_respects_the_limits_keeps_clear_and_lifts_the_mug(one_to
     assert info["success"] and info["mug_height"] >= 0.10
 
 
-def test_plan_settings_reject_no_particles():
+def test_plan_settings_reject_no_particles_and_a_ramp_outside_the_run():
     with pytest.raises(ValueError, match="1 particle"):
         PlanSettings(particles=0)
+    with pytest.raises(ValueError, match="clearance_ramp"):
+        PlanSettings(clearance_ramp=1.5)
+
+
+def test_the_clearance_weights_rise_from_their_floor_to_full_over_the_ramp():
+    settings = PlanSettings(annealed_steps=60, noise_free_steps=40, clearance_ramp=0.5, clearance_floor=0.1)
+    shares = [clearance for *_, clearance in settings.steps()]
+    assert shares[0] == pytest.approx(0.1) and shares[25] == pytest.approx(0.1 + 0.9 * 0.25)
+    assert all(share == 1.0 for share in shares[50:]) and shares[49] < 1.0
+    assert all(later >= earlier for earlier, later in zip(shares, shares[1:]))

@@ -19,9 +19,10 @@ the steps, then stay. With full weights from the start, a particle that met an o
 way to the mug stayed pressed against it (on the hard level 73 % of particles never reached
 the mug, all of them in contact); softened early, a trajectory may cut through an obstacle
 while it finds the mug and is pushed clear of it as the weight rises. On 20 hard layouts with
-25 particles the plans picked the mug 4 times without the ramp, 7 times with it, and 11 times
-with the ramp and the prior's scale raised from 0.01 to 0.02 (`mg eval pick` has the full
-numbers: README). The plan is the particle of lowest J(τ, eps), all weights full, at the end.
+25 particles (`max_step` 0.1, `prior_scale` 0.01) the plans picked the mug 4 times without the
+ramp and 7 times with it; with the ramp and `prior_scale` 0.02 (the defaults) 11 times
+(`mg eval pick` has the full numbers: README). The plan is the particle of lowest J(τ, eps),
+all weights full, at the end.
 """
 
 from __future__ import annotations

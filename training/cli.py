@@ -799,7 +799,10 @@ def build_parser() -> argparse.ArgumentParser:
         "pick", help="joint grasp-and-motion optimisation against the decoupled baseline in clutter (thesis Fig. 5.5)"
     )
     pick_eval.add_argument(
-        "--methods", default="joint-dif,decoupled,joint-classifier", help="comma-separated (default all three)"
+        "--methods",
+        default="joint-dif,decoupled,joint-classifier",
+        help="comma-separated: joint-dif, decoupled, joint-classifier (1 - p), joint-classifier-logp (-log p); "
+        "default the first three",
     )
     pick_eval.add_argument("--particles", default="5,10,25,50,100,200,400,800", help="particle counts")
     pick_eval.add_argument(

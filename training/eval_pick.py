@@ -3,9 +3,10 @@
 For every level, `episodes` layouts of `mg/PickClutter-v0` (episode k's reset seed is
 1000 · seed + k, the same layouts for every method and particle count); each planner of
 `mg_policies.pick.policy` plans the pick on one torch thread (the plan's seconds, the mug's
-code fitted beforehand) and the env executes it. The grasp classifier of `joint-classifier`
-is trained here as `mg eval grasp` trains it (`training.eval_grasp.train_dataset_classifier`,
-on DiF's codes and the checkpoint's dataset) and saved in OUT/classifier.pt.
+code fitted beforehand) and the env executes it. The grasp classifier of `joint-classifier` and
+`joint-classifier-logp` is trained here as `mg eval grasp` trains it
+(`training.eval_grasp.train_dataset_classifier`, on DiF's codes and the checkpoint's dataset) and
+saved in OUT/classifier.pt.
 
 Rows `{"method", "particles", "level", "episodes", "success", "plan_time_s"}` (success the
 share of picks that lifted the mug, plan_time_s the median plan) with `obstacle_contacts` (the
@@ -26,7 +27,7 @@ import torch
 from mg_envs.pick_clutter.env import PickClutterEnv, waypoints_to_action
 from mg_policies.grasp import baselines
 from mg_policies.grasp.checkpoint import load_grasp_dif
-from mg_policies.pick.policy import PickPlanner
+from mg_policies.pick.policy import CLASSIFIER_METHODS, PickPlanner
 from training.eval_grasp import checkpoint_dataset, train_dataset_classifier
 
 
@@ -47,7 +48,7 @@ class PickJob:
 def _planner(method: str, particles: int, checkpoint: str, classifier: str | None, seed: int) -> PickPlanner:
     model, info, _ = load_grasp_dif(checkpoint)
     grasp_classifier = None
-    if method == "joint-classifier":
+    if method in CLASSIFIER_METHODS:
         grasp_classifier = baselines.GraspClassifier(model.config["code_dim"])
         grasp_classifier.load_state_dict(torch.load(classifier, weights_only=True))
     return PickPlanner(method, particles, model, info["training_mugs"], grasp_classifier, seed)
@@ -91,7 +92,7 @@ def pick_jobs(
     `decoupled_particles` grasps where given (its plans are cheaper: the thesis runs it to 800);
     trains the classifier first where asked."""
     classifier = None
-    if "joint-classifier" in methods:
+    if CLASSIFIER_METHODS.keys() & set(methods):
         dif, info, _ = load_grasp_dif(checkpoint)
         data, training, _ = checkpoint_dataset(info, workers, progress)
         settings = baselines.BaselineSettings(iterations=baseline_iterations, seed=seed)

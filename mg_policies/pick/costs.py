@@ -5,8 +5,8 @@ With FK the batched kinematics of the arm with its gripper (`mg_policies.arm.bat
 H_w^o the mug's pose and q_0 the start:
 
 - `grasp`: c(q_T, k) = E(H_w^o⁻¹ FK_palm(q_T), k), a grasp energy of the palm's pose in the mug's
-  frame at noise phase k: SE(3)-DiF's (`dif_grasp_energy`) or −log p(success) of the grasp
-  classifier (`classifier_grasp_energy`);
+  frame at noise phase k: SE(3)-DiF's (`dif_grasp_energy`) or one of the grasp classifier's
+  p(success) (`classifier_grasp_energy`);
 - `reach`: relu(‖p_tcp(q_T) − c‖ − r)² / REACH_SCALE², the tool centre point at q_T within the
   mug's bounding sphere (centre c, radius r): the grasp energy is trained on grasps and their
   noisy copies within ~10 cm, and farther out its values mean nothing (its minima there lay
@@ -84,12 +84,23 @@ def dif_grasp_energy(model, code: torch.Tensor) -> GraspEnergy:
     return energy
 
 
-def classifier_grasp_energy(classifier, code: torch.Tensor) -> GraspEnergy:
-    """−log p(success | H, z) of a `mg_policies.grasp.baselines.GraspClassifier` (any phase)."""
+CLASSIFIER_COSTS = ("probability", "log")
+
+
+def classifier_grasp_energy(classifier, code: torch.Tensor, form: str = "probability") -> GraspEnergy:
+    """A grasp cost from p = p(success | H, z) of a `mg_policies.grasp.baselines.GraspClassifier`
+    (any phase): `probability`, 1 − p, the classifier's output as the field (thesis Sec. 5.5.1-5.5.2;
+    6-DOF GraspNet's refinement ascends p): its gradient p(1 − p)∇logit vanishes where p → 0,
+    the plateau far from grasps the thesis blames; `log`, −log p, whose gradient (1 − p)∇logit
+    does not. Near a grasp (p → 1) both have the same gradient."""
+    if form not in CLASSIFIER_COSTS:
+        raise ValueError(f"form must be one of {CLASSIFIER_COSTS}, got {form!r}")
     code = code.detach().float()
 
     def energy(H: torch.Tensor, phase: float) -> torch.Tensor:
-        return -F.logsigmoid(classifier.logit(H.float(), code)).to(H.dtype)
+        logit = classifier.logit(H.float(), code)
+        cost = -F.logsigmoid(logit) if form == "log" else torch.sigmoid(-logit)
+        return cost.to(H.dtype)
 
     return energy
 

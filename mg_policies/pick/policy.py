@@ -2,8 +2,9 @@
 
 - `joint-dif`: joint grasp-and-motion optimisation on SE(3)-DiF's grasp energy
   (`mg_policies.pick.optimise`), `particles` trajectories;
-- `joint-classifier`: the same on −log p(success) of the grasp classifier
-  (`mg_policies.grasp.baselines.GraspClassifier`);
+- `joint-classifier`: the same on 1 − p(success) of the grasp classifier
+  (`mg_policies.grasp.baselines.GraspClassifier`), the thesis's baseline: flat far from grasps;
+- `joint-classifier-logp`: the same on −log p(success), whose slope does not vanish there;
 - `decoupled`: `particles` grasps sampled from SE(3)-DiF, inverse kinematics, then CHOMP to the
   best reachable ones (`mg_policies.pick.decoupled`).
 
@@ -30,7 +31,8 @@ from mg_policies.pick.costs import PALM_FRAME, CostWeights, PickCosts, classifie
 from mg_policies.pick.decoupled import ChompSettings, chomp, reachable_grasps
 from mg_policies.pick.optimise import PlanSettings, optimise_trajectories
 
-METHODS = ("joint-dif", "decoupled", "joint-classifier")
+METHODS = ("joint-dif", "decoupled", "joint-classifier", "joint-classifier-logp")
+CLASSIFIER_METHODS = {"joint-classifier": "probability", "joint-classifier-logp": "log"}  # -> its cost's form
 
 
 def scene_costs(env, grasp_energy, weights: CostWeights | None = None, preferred_approach=None) -> PickCosts:
@@ -53,14 +55,14 @@ class PickPlanner:
 
     Args:
         model: SE(3)-DiF; training_mugs: the family indices of its codes; classifier: the
-        grasp classifier (`joint-classifier` only); seed: the codes' fits.
+        grasp classifier (`CLASSIFIER_METHODS` only); seed: the codes' fits.
     """
 
     def __init__(self, method: str, particles: int, model, training_mugs: list[int], classifier=None, seed: int = 0):
         if method not in METHODS:
             raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-        if method == "joint-classifier" and classifier is None:
-            raise ValueError("joint-classifier needs a grasp classifier")
+        if method in CLASSIFIER_METHODS and classifier is None:
+            raise ValueError(f"{method} needs a grasp classifier")
         self.method, self.particles, self.model, self.classifier = method, particles, model, classifier
         self.training, self.seed, self._codes = list(training_mugs), seed, {}
         self.plan_seconds = float("nan")
@@ -90,7 +92,7 @@ class PickPlanner:
         energy = (
             dif_grasp_energy(self.model, code)
             if self.method == "joint-dif"
-            else classifier_grasp_energy(self.classifier, code)
+            else classifier_grasp_energy(self.classifier, code, CLASSIFIER_METHODS[self.method])
         )
         costs = scene_costs(env, energy, weights, preferred_approach)
         settings = PlanSettings(particles=self.particles)

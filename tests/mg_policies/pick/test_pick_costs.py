@@ -10,9 +10,9 @@ import mg_envs  # noqa: F401
 from mg_envs.pick_clutter.env import action_to_waypoints
 from mg_envs.pick_clutter.scene import feasible_rim_grasps
 from mg_policies.grasp.checkpoint import load_grasp_dif, shipped_checkpoint
-from mg_policies.pick.costs import dif_grasp_energy
+from mg_policies.pick.costs import classifier_grasp_energy, dif_grasp_energy
 from mg_policies.pick.optimise import PlanSettings
-from mg_policies.pick.policy import joint_dif_policy, scene_costs
+from mg_policies.pick.policy import PickPlanner, joint_dif_policy, scene_costs
 from mg_policies.pick.prior import acceleration_cost, acceleration_matrix, smooth_samples
 
 
@@ -106,3 +106,33 @@ def test_the_clearance_weights_rise_from_their_floor_to_full_over_the_ramp():
     assert shares[0] == pytest.approx(0.1) and shares[25] == pytest.approx(0.1 + 0.9 * 0.25)
     assert all(share == 1.0 for share in shares[50:]) and shares[49] < 1.0
     assert all(later >= earlier for earlier, later in zip(shares, shares[1:]))
+
+
+class _LinearLogit:
+    """A classifier whose logit is 40 · x of the palm's position: p(success) set along one axis."""
+
+    def logit(self, H: torch.Tensor, code: torch.Tensor) -> torch.Tensor:
+        return 40.0 * H[:, 0, 3]
+
+
+def test_the_classifier_cost_is_flat_far_from_grasps_and_its_log_is_not():
+    H = torch.eye(4, dtype=torch.float64).repeat(3, 1, 1)
+    H[:, 0, 3] = torch.tensor([-0.2, 0.0, 0.2])  # logits -8, 0, 8: far from grasps, between, at one
+    slopes = {}
+    for form in ("probability", "log"):
+        H_form = H.clone().requires_grad_(True)
+        classifier_grasp_energy(_LinearLogit(), torch.zeros(4), form)(H_form, 0.0).sum().backward()
+        slopes[form] = H_form.grad[:, 0, 3]
+    p = torch.sigmoid(40.0 * H[:, 0, 3])
+    # p(1 - p) against 1 - p, in the classifier's float32
+    torch.testing.assert_close(slopes["probability"], p * slopes["log"], rtol=1e-4, atol=0)
+    assert -slopes["probability"][0] < 2e-2 and -slopes["log"][0] > 39.0  # the plateau of 1 - p only
+    assert float(slopes["probability"][2]) == pytest.approx(float(slopes["log"][2]), rel=1e-3)  # the same at a grasp
+    with pytest.raises(ValueError, match="form must be one of"):
+        classifier_grasp_energy(_LinearLogit(), torch.zeros(4), "logit")
+
+
+def test_both_classifier_methods_need_a_classifier():
+    for method in ("joint-classifier", "joint-classifier-logp"):
+        with pytest.raises(ValueError, match=f"{method} needs a grasp classifier"):
+            PickPlanner(method, 5, model=None, training_mugs=[])

@@ -148,7 +148,7 @@ def plot_pick_results(rows: list[dict], path: Path) -> None:
         axis.set_ylim(-0.03, 1.03)
         axis.grid(alpha=0.3)
     axes[0][0].set_ylabel("picks that lifted the mug")
-    axes[0][-1].legend(loc="lower right")
+    axes[0][-1].legend(loc="upper left", fontsize=8)
     figure.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=110)

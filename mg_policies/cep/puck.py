@@ -11,12 +11,14 @@ horizon dt (Eq. A.28), with x the mallet tip and J its linear Jacobian:
 - **puck attractor**: the target-position leaf (Eqs. A.29-A.33) to the puck's centre raised to
   `attractor_height` above the table, −m_p ||x' − x_p||². With ψ and the attractor alone the
   tip settles at ẋ = ψ − k (x − x_p), k = m_p dt / (2 m_ψ) (`PuckEnergies.attractor_gain`);
-- **table avoidance**: a hard (uniform) energy per body point (the arm's collision spheres and
-  points along the mallet), its next distance to the table's box at least radius + margin (the
-  obstacle leaf, Eqs. A.40-A.46, with the box as the obstacle: distance and direction from its
-  nearest point; above the table that is the height over its top and the vertical). Bounding
-  only the height of points over the table's footprint let the mallet dive below the top
-  beside the table and strike its side (a SAC run of `mg eval puck-rl`, r3, found it);
+- **table avoidance**: a hard (uniform) energy per body point, its next distance to the table
+  at least radius + margin (the obstacle leaf, Eqs. A.40-A.46): for the arm's collision spheres
+  the distance to the table's box (from its nearest point; above the table that is the height
+  over its top and the vertical), for points along the mallet their height over the top's
+  plane, wherever they are. Bounding only the height of points over the table's footprint let
+  the mallet dive below the top beside the table and strike its side (a SAC run of `mg eval
+  puck-rl`, r3, found it); with the box's distance SAC still touched the table in 2 of 100
+  training episodes of one run. The puck lies on the top: the mallet has no reason to go lower;
 - joint limits (Eqs. A.47-A.49) and a small joint-velocity damping (Eqs. A.50-A.52).
 """
 
@@ -115,6 +117,8 @@ def tip_state(robot: Robot, tip_offset: np.ndarray, q: np.ndarray, qdot: np.ndar
     jacobians = np.concatenate([kinematics.sphere_jacobians, mallet_jacobians])
     radii = np.concatenate([robot.spheres.radii, np.full(len(MALLET_POINTS), scene.MALLET_RADIUS)])
     distances, directions = table_distance(points)
+    mallet = slice(len(robot.spheres.radii), None)
+    distances[mallet], directions[mallet] = points[mallet, 2] - scene.TABLE_TOP, (0.0, 0.0, 1.0)
     rows = np.einsum("pi,pin->pn", directions, jacobians)
     tip_jacobian = mallet_jacobians[-1]
     return TipState(

@@ -132,3 +132,17 @@ def test_the_checkers_pass_and_bad_uses_are_rejected():
         CEPVelocity(gym.make("mg/PuckHit-v0"), max_speed=0.0)
     with pytest.raises(TypeError, match="unexpected keyword"):
         CEPVelocity(gym.make("mg/PuckHit-v0"), energies={"horizn": 0.1})
+
+
+def test_cep_keeps_the_mallet_above_the_tables_top_even_beside_the_table():
+    """The mallet's points are bounded by the top's plane, not by the box: beside the table the
+    box's distance let the mallet sink below the top, next to the table's side."""
+    env = CEPVelocity(gym.make("mg/PuckHit-v0"))
+    env.reset(seed=0)
+    lowest = np.inf
+    for _ in range(80):  # towards the arm's base and down, past the table's near side
+        env.step(np.array([-1.0, 0.0, -1.0], np.float32))
+        tip = env.unwrapped.tip_pose()[:3, 3]
+        lowest = min(lowest, tip[2])
+    assert tip[0] < scene.TABLE_CENTER[0] - scene.TABLE_HALF[0]  # it did leave the table's footprint
+    assert lowest > scene.TABLE_TOP + scene.MALLET_RADIUS

@@ -5,8 +5,8 @@ With FK the batched kinematics of the arm with its gripper (`mg_policies.arm.bat
 H_w^o the mug's pose and q_0 the start:
 
 - `grasp`: c(q_T, k) = E(H_w^o⁻¹ FK_palm(q_T), k), a grasp energy of the palm's pose in the mug's
-  frame at noise phase k: SE(3)-DiF's (`dif_grasp_energy`) or one of the grasp classifier's
-  p(success) (`classifier_grasp_energy`);
+  frame at noise phase k: SE(3)-DiF's (`dif_grasp_energy`) or 1 − p or −log p of the grasp
+  classifier's p(success) (`classifier_grasp_energy`);
 - `reach`: relu(‖p_tcp(q_T) − c‖ − r)² / REACH_SCALE², the tool centre point at q_T within the
   mug's bounding sphere (centre c, radius r): the grasp energy is trained on grasps and their
   noisy copies within ~10 cm, and farther out its values mean nothing (its minima there lay

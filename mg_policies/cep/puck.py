@@ -116,9 +116,10 @@ def tip_state(robot: Robot, tip_offset: np.ndarray, q: np.ndarray, qdot: np.ndar
     points = np.concatenate([kinematics.sphere_centers, flange + mallet_levers])
     jacobians = np.concatenate([kinematics.sphere_jacobians, mallet_jacobians])
     radii = np.concatenate([robot.spheres.radii, np.full(len(MALLET_POINTS), scene.MALLET_RADIUS)])
-    distances, directions = table_distance(points)
-    mallet = slice(len(robot.spheres.radii), None)
-    distances[mallet], directions[mallet] = points[mallet, 2] - scene.TABLE_TOP, (0.0, 0.0, 1.0)
+    sphere_distances, sphere_directions = table_distance(kinematics.sphere_centers)
+    mallet_points = points[len(sphere_distances) :]
+    distances = np.concatenate([sphere_distances, mallet_points[:, 2] - scene.TABLE_TOP])
+    directions = np.concatenate([sphere_directions, np.tile([0.0, 0.0, 1.0], (len(mallet_points), 1))])
     rows = np.einsum("pi,pin->pn", directions, jacobians)
     tip_jacobian = mallet_jacobians[-1]
     return TipState(

@@ -111,6 +111,7 @@ class _PiBallCover:
     boundary ‖x̂‖ = π as the excluded set."""
 
     alpha_jacobian_bound = 1.0
+    ball_cover = True  # Û is the π-ball: a bounded flow may put a radial stretch first
 
     def alpha_and_grad(self, x_hat: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         return linear_ball_alpha(x_hat, math.pi)

@@ -21,6 +21,7 @@ from torch import nn
 
 from mg_policies.common.lipschitz import TanhMLP
 from mg_policies.iflow.charts import Chart
+from mg_policies.iflow.radial import RadialStretch
 
 MAX_INVERSE_ITERATIONS = 2000
 
@@ -62,6 +63,10 @@ class BoundedFlow(nn.Module):
     A bound on Lip(h)/K is what makes the *discretised* map a bijection: with an unbounded ψ as
     in LieFlows (``S2DynamicFlows``: a 512-unit tanh MLP, K = 5), fitting LASA S² Sshape here
     reached max ‖J_h‖/K ≈ 1.7, where nothing rules out an Euler step folding the cover.
+
+    ``stretch_units > 0`` (ball covers only: S², SO(n)) puts a learned radial bijection R of Û
+    before the steps, f = g ∘ R (``mg_policies.iflow.radial``), initialised from the data by
+    ``initialise``: it moves demonstrations that pass near ∂Û away from it, where the steps are free.
     """
 
     def __init__(
@@ -73,6 +78,7 @@ class BoundedFlow(nn.Module):
         depth: int = 2,
         step_lipschitz: float = 0.9,
         time_dependent: bool = False,
+        stretch_units: int = 0,
         seed: int = 0,
     ):
         super().__init__()
@@ -80,6 +86,8 @@ class BoundedFlow(nn.Module):
             raise ValueError(f"steps, hidden and depth must be >= 1, got {steps}, {hidden}, {depth}")
         if not 0 < step_lipschitz < 1:
             raise ValueError(f"step_lipschitz must be in (0, 1), got {step_lipschitz}")
+        if stretch_units and not getattr(chart, "ball_cover", False):
+            raise ValueError(f"stretch_units needs a ball cover (S², SO(n)), not {type(chart).__name__}")
         self.chart = chart
         self.dim = n = chart.dim
         self.steps = steps
@@ -87,11 +95,20 @@ class BoundedFlow(nn.Module):
         self.scale = step_lipschitz * steps / chart.alpha_jacobian_bound
         self.time_dependent = time_dependent
         self.net = TanhMLP([n + time_dependent] + [hidden] * depth + [n], lipschitz=True, seed=seed)
+        self.stretch = RadialStretch(n, stretch_units) if stretch_units else None
         self._cache = None
         self.config = {
             "kind": "bounded", "steps": steps, "hidden": hidden, "depth": depth,
             "step_lipschitz": step_lipschitz, "time_dependent": time_dependent, "seed": seed,
         }  # fmt: skip
+        if stretch_units:  # absent otherwise, so that older checkpoints' configs read the same
+            self.config["stretch_units"] = stretch_units
+
+    @torch.no_grad()
+    def initialise(self, x_hat: torch.Tensor) -> None:
+        """Data-dependent start of the radial stretch from the training points (``fit`` calls it)."""
+        if self.stretch is not None:
+            self.stretch.initialise(x_hat)
 
     def _psi(self, params, x: torch.Tensor, step: int, jacobian: bool):
         """ψ = c·N(x), or c·N(x, t) at the step's start time t = step/K when time-dependent."""
@@ -128,7 +145,7 @@ class BoundedFlow(nn.Module):
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         params, psi0 = self._prepare(x)
-        J = _eye(x)
+        x, J = (x, _eye(x)) if self.stretch is None else self.stretch(x)
         for step in range(self.steps):
             h, J_h = self._h(params, psi0, x, step, jacobian=True)
             J = J + J_h @ J / self.steps
@@ -137,6 +154,8 @@ class BoundedFlow(nn.Module):
 
     def transform(self, x: torch.Tensor) -> torch.Tensor:
         params, psi0 = self._prepare(x)
+        if self.stretch is not None:
+            x = self.stretch.transform(x)
         for step in range(self.steps):
             x = x + self._h(params, psi0, x, step, jacobian=False)[0] / self.steps
         return x
@@ -157,7 +176,7 @@ class BoundedFlow(nn.Module):
                 x = x - residual
             else:
                 raise RuntimeError(f"fixed-point inversion did not reach {tol} in {MAX_INVERSE_ITERATIONS} iterations")
-        return x
+        return x if self.stretch is None else self.stretch.inverse(x, tol)
 
 
 class _MonotoneLayer(nn.Module):

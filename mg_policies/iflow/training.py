@@ -105,6 +105,7 @@ def fit(
 ) -> TrainingLog:
     """Fit ``field`` in place to the demonstrations by velocity matching (module docstring).
 
+    A flow with an ``initialise(x̂)`` method is first started from the demonstrations' chart points.
     Minibatches are drawn with replacement by a ``torch.Generator`` seeded with ``seed``, so a
     field built with the same seed and fitted with the same arguments ends with identical weights.
     """
@@ -114,6 +115,9 @@ def fit(
         raise ValueError(f"iterations must be >= 0 and batch_size >= 1, got {iterations}, {batch_size}")
     dtype = next(field.parameters()).dtype
     x_hat, target = chart_velocities(field.chart, demos, goal, dt, dtype)
+    initialise = getattr(getattr(field, "flow", None), "initialise", None)
+    if initialise is not None:  # a flow's data-dependent start (BoundedFlow's radial stretch)
+        initialise(x_hat)
     generator = torch.Generator().manual_seed(seed)
     params = [p for p in field.parameters() if p.requires_grad]
     opt = OPTIMIZERS[optimizer](params, lr=lr)

@@ -20,12 +20,12 @@ is weighted so that ρ(r_max) = π/2, pulling the data halfway from the boundary
 further fit keeps the weights), and every weight stays learnable; the other terms start small
 (wⱼ = 0.1) with centres spread over [0, π].
 
-Off by default (``BoundedFlow(stretch_units=0)``; ``build_field`` does not use it). On LASA S²
-at π − 0.1 (20 steps, 1000 iterations, seed 0, one fit each): BendedLine MSE 1.71 without it,
-0.93 with it; LShape 0.05 and 0.24. A prototype of the same map (ρ(r_max) ≈ 1.56) gave
-BendedLine 0.61, Snake 0.04, Leaf_2 0.17, DoubleBendedLine 0.61 (2.00, 0.95, 1.35 without it at
-3000 iterations). Single fits vary that much under small changes; the map helps the shapes that
-pass near ∂Û and costs the others, so it is not the S² default yet.
+Off by default (``BoundedFlow(stretch_units=0)``; ``build_field`` does not use it). On the 30
+LASA S² shapes at π − 0.1 (20 steps, 1000 iterations, seed 0, one fit each) it took the mean
+reproduction MSE from 0.328 to 0.277 but the median from 0.135 to 0.163, better on 17 shapes:
+those that pass near ∂Û gain (Snake 2.08 → 0.37, Leaf_2 0.90 → 0.15, DoubleBendedLine 1.25 →
+0.37, BendedLine 1.71 → 0.93) and some others lose (NShape 0.12 → 1.37, Sshape 0.28 → 1.17,
+Sine 0.07 → 0.71), so it is not the S² default yet.
 """
 
 from __future__ import annotations

@@ -24,6 +24,7 @@ from mg_policies.iflow.charts import Chart
 from mg_policies.iflow.radial import RadialStretch
 
 MAX_INVERSE_ITERATIONS = 2000
+INITIAL_MONOTONE_WEIGHT = 0.01  # Σⱼ wⱼ² = 1e-4 per unit: a start within 1e-2 of eᵃx for 100 units
 
 
 def _default_tolerance(dtype: torch.dtype) -> float:
@@ -185,7 +186,8 @@ class _MonotoneLayer(nn.Module):
     def __init__(self, units: int, generator: torch.Generator):
         super().__init__()
         self.log_slope = nn.Parameter(torch.zeros(()))
-        self.weights = nn.Parameter(torch.zeros(units))  # zero: the identity at start
+        # small, not zero: w² has no gradient at w = 0, so zero weights would never train
+        self.weights = nn.Parameter(torch.full((units,), INITIAL_MONOTONE_WEIGHT))
         self.log_rates = nn.Parameter(0.5 * torch.randn(units, generator=generator))
         self.offsets = nn.Parameter(3 * (2 * torch.rand(units, generator=generator) - 1))
 

@@ -121,3 +121,20 @@ def test_flows_fix_the_origin_and_invert(manifold, generator, perturb, kind):
 def test_bounded_flow_rejects_an_uncertifiable_step_bound():
     with pytest.raises(ValueError, match="step_lipschitz"):
         BoundedFlow(S2Chart(), step_lipschitz=1.0)
+
+
+def test_one_dimensional_coupling_layers_learn_their_tanh_terms():
+    """The element-wise layers (n = 1) fit y = x + sin 2x far better than any slope eᵃx can;
+    their weights enter squared, so zero-initialised weights would have stayed zero."""
+    flow = CouplingFlow(1, layers=2, hidden=8, seed=0).double()
+    x = torch.linspace(-2, 2, 50, dtype=torch.float64)[:, None]
+    target = x + torch.sin(2 * x)
+    optimiser = torch.optim.Adam(flow.parameters(), lr=1e-2)
+    for _ in range(300):
+        loss = ((flow.transform(x) - target) ** 2).mean()
+        optimiser.zero_grad()
+        loss.backward()
+        optimiser.step()
+    best_linear = ((x * (x * target).sum() / (x * x).sum() - target) ** 2).mean()
+    assert loss < 0.2 * best_linear
+    torch.testing.assert_close(flow.inverse(flow.transform(x)), x, atol=1e-8, rtol=0)

@@ -6,15 +6,11 @@ import math
 import pytest
 import torch
 
-from mg_policies.iflow import BoundedFlow, S2Chart, SE2Chart, SO3Chart, StableVectorField, fit
+from mg_policies.iflow import BoundedFlow, S2Chart, SE2Chart, StableVectorField, fit
 from mg_policies.iflow.radial import RadialStretch
 from mg_policies.iflow.training import load_checkpoint, save_checkpoint
 
-
-def ball_points(n: int, dim: int, generator: torch.Generator, radius: float = math.pi) -> torch.Tensor:
-    direction = torch.randn(n, dim, generator=generator, dtype=torch.float64)
-    direction = direction / direction.norm(dim=-1, keepdim=True)
-    return direction * radius * torch.rand(n, 1, generator=generator, dtype=torch.float64)
+BALL_COVERS = ["s2", "so3"]  # the `manifold` fixture's charts whose first cover is the π-ball
 
 
 def _at_radius(dim: int, r: float) -> torch.Tensor:
@@ -30,10 +26,11 @@ def stretch(dim: int) -> RadialStretch:
     return module
 
 
-@pytest.mark.parametrize("dim", [2, 3])
-def test_radial_stretch_is_a_bijection_of_the_ball_fixing_the_origin_and_the_boundary(generator, perturb, dim):
+@pytest.mark.parametrize("manifold", BALL_COVERS, indirect=True)
+def test_radial_stretch_is_a_bijection_of_the_ball_fixing_the_origin_and_the_boundary(manifold, generator, perturb):
+    dim = manifold.chart.dim
     module = perturb(stretch(dim), generator, 0.5)
-    x = ball_points(256, dim, generator)
+    x = manifold.random_coords(256, generator)
     y = module.transform(x)
     assert (y.norm(dim=-1) < math.pi).all() and (y - x).abs().max() > 0.1
     torch.testing.assert_close(module.inverse(y, 1e-12), x, atol=1e-10, rtol=0)
@@ -45,10 +42,11 @@ def test_radial_stretch_is_a_bijection_of_the_ball_fixing_the_origin_and_the_bou
     assert torch.equal(module.transform(zero), zero) and torch.equal(module.transform(beyond), beyond)
 
 
-@pytest.mark.parametrize("dim", [2, 3])
-def test_radial_stretch_jacobian_matches_autograd_also_at_the_origin(generator, perturb, dim):
+@pytest.mark.parametrize("manifold", BALL_COVERS, indirect=True)
+def test_radial_stretch_jacobian_matches_autograd_also_at_the_origin(manifold, generator, perturb):
+    dim = manifold.chart.dim
     module = perturb(stretch(dim), generator, 0.5)
-    points = torch.cat([ball_points(5, dim, generator), torch.full((1, dim), 1e-9, dtype=torch.float64)])
+    points = torch.cat([manifold.random_coords(5, generator), torch.full((1, dim), 1e-9, dtype=torch.float64)])
     _, J = module(points)
     for i, point in enumerate(points):
         auto = torch.autograd.functional.jacobian(module.transform, point)
@@ -73,11 +71,12 @@ def test_initialise_pulls_the_farthest_point_to_half_the_radius_once(generator):
     assert torch.equal(near.weights, untouched)  # data well inside the cover: nothing to move
 
 
-@pytest.mark.parametrize("chart", [S2Chart(), SO3Chart()], ids=["s2", "so3"])
-def test_stretched_bounded_flow_inverts_and_tends_to_the_identity_at_the_boundary(chart, generator, perturb):
+@pytest.mark.parametrize("manifold", BALL_COVERS, indirect=True)
+def test_stretched_bounded_flow_inverts_and_tends_to_the_identity_at_the_boundary(manifold, generator, perturb):
+    chart = manifold.chart
     flow = perturb(BoundedFlow(chart, hidden=16, steps=4, stretch_units=8, seed=2).double(), generator, 1.0)
     flow.initialise(_at_radius(chart.dim, math.pi - 0.1)[None])
-    x = ball_points(64, chart.dim, generator)
+    x = manifold.random_coords(64, generator)
     z, J = flow(x)
     torch.testing.assert_close(flow.inverse(z), x, atol=1e-8, rtol=0)
     auto = torch.autograd.functional.jacobian(flow.transform, x[0])

@@ -67,7 +67,8 @@ class BoundedFlow(nn.Module):
 
     ``stretch_units > 0`` (ball covers only: S², SO(n)) puts a learned radial bijection R of Û
     before the steps, f = g ∘ R (``mg_policies.iflow.radial``), initialised from the data by
-    ``initialise``: it moves demonstrations that pass near ∂Û away from it, where the steps are free.
+    ``initialise``: it moves demonstrations that move outward near ∂Û away from it, where the
+    steps are free.
     """
 
     def __init__(
@@ -106,10 +107,11 @@ class BoundedFlow(nn.Module):
             self.config["stretch_units"] = stretch_units
 
     @torch.no_grad()
-    def initialise(self, x_hat: torch.Tensor) -> None:
-        """Data-dependent start of the radial stretch from the training points (``fit`` calls it)."""
+    def initialise(self, paths) -> None:
+        """Data-dependent start of the radial stretch from the demonstrations' chart paths, a
+        sequence of (T, n) tensors (``fit`` calls it)."""
         if self.stretch is not None:
-            self.stretch.initialise(x_hat)
+            self.stretch.initialise(paths)
 
     def _psi(self, params, x: torch.Tensor, step: int, jacobian: bool):
         """ψ = c·N(x), or c·N(x, t) at the step's start time t = step/K when time-dependent."""

@@ -2,7 +2,8 @@
 
 `build_field(chart, model, steps, seed)` on any chart:
 - `bounded`: the stable field (Eqs. 3.19-3.22) through the bounded neural-ODE flow of a
-  time-dependent ψ(x, t) with `steps` Euler steps (`BoundedFlow`);
+  time-dependent ψ(x, t) with `steps` Euler steps (`BoundedFlow`), after a radial stretch
+  (`STRETCH_UNITS` terms, `mg_policies.iflow.radial`) on the π-ball covers of S² and SO(n);
 - `coupling`: the same stable field through an affine coupling INN (`CouplingFlow`);
 - `kernel`: through a random-Fourier-feature coupling INN (`KernelCouplingFlow`);
 - `mlp`: the unconstrained tangent-space field (`MLPVectorField`).
@@ -20,6 +21,7 @@ MODELS = ("bounded", "coupling", "kernel", "mlp")
 # 20 steps reproduced BendedLine with MSE 0.17 and GShape 0.05 (10 steps: 0.53 and 0.50); on the
 # peg, 100 demos: 20 steps 100 % success, 10 steps (and a 2.5 m chart box) 50 %
 BOUNDED_STEPS = 20
+STRETCH_UNITS = 16
 
 
 def build_field(
@@ -28,8 +30,11 @@ def build_field(
     """A fresh field of the named model on `chart` (module docstring)."""
     if model == "mlp":
         return MLPVectorField(chart, seed=seed)
+    ball_cover = getattr(chart, "ball_cover", False)
     flows = {
-        "bounded": lambda: BoundedFlow(chart, steps=steps, time_dependent=True, seed=seed),
+        "bounded": lambda: BoundedFlow(
+            chart, steps=steps, time_dependent=True, stretch_units=STRETCH_UNITS if ball_cover else 0, seed=seed
+        ),
         "coupling": lambda: CouplingFlow(chart.dim, seed=seed),
         "kernel": lambda: KernelCouplingFlow(chart.dim, seed=seed),
     }

@@ -14,18 +14,24 @@ and is the identity on ∂Û and beyond; its Jacobian is ρ'·r̂r̂ᵀ + (ρ/r)
 origin. The composite f = g ∘ R keeps every property the stable field needs (a bijection of Û
 fixing 0, the identity on ∂Û).
 
-``initialise(x̂)`` is a data-dependent initialisation (as Glow's actnorm): when the data's
-farthest radius r_max exceeds π/2, one steep term (centre (r_max + π)/2, rate 3/(π − r_max))
-is weighted so that ρ(r_max) = π/2, pulling the data halfway from the boundary. It runs once (a
-further fit keeps the weights), and every weight stays learnable; the other terms start small
-(wⱼ = 0.1) with centres spread over [0, π].
+``initialise(paths)`` is a data-dependent initialisation (as Glow's actnorm) from the
+demonstrations in the chart. Where f is the identity, at ∂Û, the stable field points straight at
+the goal (Eq. 3.27), so paths that move inward there need no compression; paths that move *away*
+from the goal near ∂Û do. So when some demonstration moves outward (by more than
+``OUTWARD_EXCURSION`` from the nearest it has been) beyond the midpoint between π/2 and the data's
+farthest radius r_max > π/2, one steep term (centre (r_max + π)/2, rate 3/(π − r_max)) is
+weighted so that ρ(r_max) = π/2, pulling the data halfway from the boundary; otherwise the
+stretch starts near the identity, since its steep flank makes R anisotropic (radial slope ~15
+against ~0.5 across at LASA's scale) where paths start on it. It runs once (a further fit keeps
+the weights), and every weight stays learnable; the other terms start small (wⱼ = 0.1) with
+centres spread over [0, π].
 
-Off by default (``BoundedFlow(stretch_units=0)``; ``build_field`` does not use it). On the 30
-LASA S² shapes at π − 0.1 (20 steps, 1000 iterations, seed 0, one fit each) it took the mean
-reproduction MSE from 0.328 to 0.277 but the median from 0.135 to 0.163, better on 17 shapes:
-those that pass near ∂Û gain (Snake 2.08 → 0.37, Leaf_2 0.90 → 0.15, DoubleBendedLine 1.25 →
-0.37, BendedLine 1.71 → 0.93) and some others lose (NShape 0.12 → 1.37, Sshape 0.28 → 1.17,
-Sine 0.07 → 0.71), so it is not the S² default yet.
+On by default for the bounded flow on ball covers (``models.build_field``). On the 30 LASA S²
+shapes at π − 0.1 (20 steps, 1000 iterations, seed 0, one fit each), compressing every shape
+took the mean reproduction MSE from 0.328 to 0.277 but the median from 0.135 to 0.163: those
+that move outward near ∂Û gained (Snake 2.08 → 0.37, Leaf_2 0.90 → 0.15, DoubleBendedLine 1.25
+→ 0.37) and those that start at their farthest point and only move inward there lost (NShape
+0.12 → 1.37, Sshape 0.28 → 1.17, Sine 0.07 → 0.71), which is what the rule above tells apart.
 """
 
 from __future__ import annotations
@@ -39,6 +45,19 @@ INITIAL_WEIGHT = 0.1
 INITIAL_RATE = 4.0
 STEEP_RATE_TIMES_GAP = 3.0  # the steep term's rate times the gap π − r_max
 SMALL_RATE_TIMES_R = 1e-4  # below it, tanh(a·r)/r is taken as a
+OUTWARD_EXCURSION = 0.05  # rad: a path moving outward by more than this from its nearest point
+
+
+def outward_radius(paths) -> float:
+    """The farthest radius at which any path (T, n) has moved outward by more than
+    ``OUTWARD_EXCURSION`` from the smallest radius it reached before; 0 if none does."""
+    farthest = 0.0
+    for path in paths:
+        r = path.norm(dim=-1)
+        moved_out = r - torch.cummin(r, dim=0).values > OUTWARD_EXCURSION
+        if moved_out.any():
+            farthest = max(farthest, float(r[moved_out].max()))
+    return farthest
 
 
 class RadialStretch(nn.Module):
@@ -98,19 +117,20 @@ class RadialStretch(nn.Module):
         return torch.where(target[..., None] > 0, y * (r / target.clamp_min(1e-30))[..., None], y)
 
     @torch.no_grad()
-    def initialise(self, x: torch.Tensor) -> None:
-        """Data-dependent start (module docstring): ρ(r_max) = π/2 when r_max > π/2; once only."""
+    def initialise(self, paths) -> None:
+        """Data-dependent start from the demonstrations' chart paths, a sequence of (T, n)
+        tensors (module docstring): ρ(r_max) = π/2 where paths move outward near ∂Û; once only."""
         if self.initialised:
             return
         self.initialised.fill_(True)
-        r_max = float(x.norm(dim=-1).max())
-        if not math.pi / 2 < r_max < math.pi:
+        r_max = max(float(path.norm(dim=-1).max()) for path in paths)
+        if not math.pi / 2 < r_max < math.pi or outward_radius(paths) <= (math.pi / 2 + r_max) / 2:
             return
         gap = math.pi - r_max
         self.centres[-1] = (r_max + math.pi) / 2
         self.log_rates[-1] = math.log(STEEP_RATE_TIMES_GAP / gap)
         self.weights[-1] = 0.0
-        radii = x.new_tensor([r_max, math.pi])
+        radii = paths[0].new_tensor([r_max, math.pi])
         rest = self._rise_over_r(radii)[0] * radii  # u(r) − u(0) without the steep term
         rate, centre = self.log_rates[-1].exp(), self.centres[-1]
         steep = torch.tanh(rate * (radii - centre)) - torch.tanh(-rate * centre)

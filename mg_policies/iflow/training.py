@@ -105,7 +105,7 @@ def fit(
 ) -> TrainingLog:
     """Fit ``field`` in place to the demonstrations by velocity matching (module docstring).
 
-    A flow with an ``initialise(x̂)`` method is first started from the demonstrations' chart points.
+    A flow with an ``initialise(paths)`` method is first started from the demonstrations' chart paths.
     Minibatches are drawn with replacement by a ``torch.Generator`` seeded with ``seed``, so a
     field built with the same seed and fitted with the same arguments ends with identical weights.
     """
@@ -117,7 +117,7 @@ def fit(
     x_hat, target = chart_velocities(field.chart, demos, goal, dt, dtype)
     initialise = getattr(getattr(field, "flow", None), "initialise", None)
     if initialise is not None:  # a flow's data-dependent start (BoundedFlow's radial stretch)
-        initialise(x_hat)
+        initialise(torch.split(x_hat, [len(demo) for demo in demos]))
     generator = torch.Generator().manual_seed(seed)
     params = [p for p in field.parameters() if p.requires_grad]
     opt = OPTIMIZERS[optimizer](params, lr=lr)

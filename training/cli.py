@@ -212,6 +212,7 @@ def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
     from mg_policies.iflow.models import MODELS
     from training.arguments import parse_list
     from training.eval_lasa import (
+        lasa_s2_iterations,
         lasa_s2_jobs,
         plot_antipode_fields,
         plot_metric_bars,
@@ -228,8 +229,9 @@ def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
     out = Path(args.out or (Path(args.json).with_suffix("") if args.json else "runs/lasa_s2"))
     checkpoints = out / "checkpoints"
     radius = LIEFLOWS_RADIUS if args.radius is None else args.radius
-    jobs = lasa_s2_jobs(models, shapes, args.seed, args.iterations, str(checkpoints), radius)
-    meta = run_metadata(args.seed, iterations=args.iterations, radius=radius, checkpoints=str(checkpoints))
+    iterations = lasa_s2_iterations(models, args.iterations)
+    jobs = lasa_s2_jobs(shapes, args.seed, iterations, str(checkpoints), radius)
+    meta = run_metadata(args.seed, iterations=iterations, radius=radius, checkpoints=str(checkpoints))
     rows = run_jobs(run_lasa_s2_job, jobs, desc="eval lasa-s2", unit="fit", **runner_kwargs(args))
     report("eval lasa-s2", rows, meta, args.json)
     print()
@@ -705,9 +707,11 @@ def build_parser() -> argparse.ArgumentParser:
     lasa_s2 = experiments.add_parser("lasa-s2", help="stable vector fields on S² from LASA (thesis Fig. 3.8, 3.9)")
     lasa_s2.add_argument("--models", default="bounded,coupling,kernel", help="bounded, coupling, kernel, mlp or all")
     lasa_s2.add_argument("--shapes", default="all", help="LASA shape names or all (default all 30)")
-    # 3000: the time-dependent bounded flow still improves markedly from 1000 to 3000
     lasa_s2.add_argument(
-        "--iterations", type=positive_int, default=3000, help="training iterations per fit (default 3000)"
+        "--iterations",
+        type=positive_int,
+        default=None,
+        help="training iterations per fit (default: bounded 1000, the others 3000)",
     )
     lasa_s2.add_argument(
         "--radius",

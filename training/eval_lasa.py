@@ -53,6 +53,10 @@ STARTS = 500
 ROLLOUT_DT = 0.05  # s, Euler step on S² of the instability roll-outs
 HORIZON_S = 20.0  # 8x the demonstrations' 2.5 s
 TOLERANCE = 0.05  # rad
+# Training iterations per model when `mg eval lasa-s2` is not given --iterations. The stretched
+# bounded flow is as good at 1000 as at 3000 (mean MSE over the 30 shapes, seed 0: README);
+# the coupling INNs still improve from 1000 to 3000.
+DEFAULT_ITERATIONS = {"bounded": 1000, "coupling": 3000, "kernel": 3000, "mlp": 3000}
 
 
 def build_field(model: str, seed: int) -> StableVectorField | MLPVectorField:
@@ -139,10 +143,16 @@ def run_lasa_s2_job(job: LasaS2Job) -> dict[str, Any]:
     }
 
 
+def lasa_s2_iterations(models, iterations: int | None) -> dict[str, int]:
+    """Training iterations per model: `iterations` for all, or `DEFAULT_ITERATIONS` if None."""
+    return {model: DEFAULT_ITERATIONS[model] if iterations is None else iterations for model in models}
+
+
 def lasa_s2_jobs(
-    models, shapes, seed: int, iterations: int, checkpoint_dir: str | None, radius: float = LIEFLOWS_RADIUS
+    shapes, seed: int, iterations: dict[str, int], checkpoint_dir: str | None, radius: float = LIEFLOWS_RADIUS
 ) -> list[LasaS2Job]:
-    return [LasaS2Job(m, s, seed, iterations, checkpoint_dir, radius) for s in shapes for m in models]
+    """One job per shape and model; `iterations` maps each model to its training iterations."""
+    return [LasaS2Job(m, s, seed, n, checkpoint_dir, radius) for s in shapes for m, n in iterations.items()]
 
 
 # --- the Euclidean iFlow on planar LASA --------------------------------------------------------

@@ -9,6 +9,7 @@ import pytest
 from mg_policies.iflow import load_checkpoint
 from training.arguments import parse_list, parse_scenes
 from training.cli import main
+from training.eval_lasa import lasa_s2_iterations, lasa_s2_jobs
 
 ENV_S2 = "mg/S2VectorField-v0"
 
@@ -235,7 +236,8 @@ def test_eval_lasa_s2_rows_figures_and_checkpoints(tmp_path):
         ]
     )
     rows = read(path)
-    assert json.loads(path.read_text())["meta"]["radius"] == 2.0
+    meta = json.loads(path.read_text())["meta"]
+    assert meta["radius"] == 2.0 and meta["iterations"] == {"bounded": 20, "coupling": 20}
     assert [(r["model"], r["shape"]) for r in rows] == [("bounded", "Angle"), ("coupling", "Angle")]
     assert all(set(r) == {"model", "shape", "mse", "area", "dtw", "instability_pct", "train_time_s"} for r in rows)
     assert rows[0]["instability_pct"] == 0.0  # the bounded field is stable whatever its training
@@ -246,6 +248,17 @@ def test_eval_lasa_s2_rows_figures_and_checkpoints(tmp_path):
     assert saved == [f"{m}_Angle{end}" for m in ("bounded", "coupling") for end in (".pt", "_reproductions.npy")]
     reproduced = np.load(out / "checkpoints" / "bounded_Angle_reproductions.npy")
     assert reproduced.shape == (3, 250, 2)  # the 3 demonstrations' roll-outs, in tangent coordinates
+
+
+def test_eval_lasa_s2_trains_the_bounded_flow_1000_iterations_and_the_others_3000_by_default():
+    iterations = lasa_s2_iterations(["bounded", "coupling", "kernel"], None)
+    jobs = lasa_s2_jobs(["Angle", "Line"], 0, iterations, None)
+    assert [(j.model, j.shape, j.iterations) for j in jobs[:3]] == [
+        ("bounded", "Angle", 1000),
+        ("coupling", "Angle", 3000),
+        ("kernel", "Angle", 3000),
+    ]
+    assert {j.iterations for j in lasa_s2_jobs(["Angle"], 0, lasa_s2_iterations(["bounded"], 50), None)} == {50}
 
 
 def test_eval_lasa_2d_rows(tmp_path):

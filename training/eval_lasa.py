@@ -140,6 +140,7 @@ def run_lasa_s2_job(job: LasaS2Job) -> dict[str, Any]:
         **reproduction_errors(reproduced, demos),
         "instability_pct": unstable,
         "train_time_s": log.seconds,
+        "diverged_at": log.diverged_at,  # None, or where fit stopped (mg_policies.iflow.fit)
     }
 
 
@@ -340,7 +341,8 @@ def plot_planar_reproductions(rows: list[dict], reproductions_dir: Path, path: P
 
 
 def summary_rows(rows: list[dict]) -> list[dict]:
-    """Per model: means over shapes, the worst instability, and shapes with any instability."""
+    """Per model: means over shapes, the worst instability, shapes with any instability, and
+    fits that diverged (stopped early by ``fit``)."""
     out = []
     for model in dict.fromkeys(row["model"] for row in rows):
         mine = [row for row in rows if row["model"] == model]
@@ -354,6 +356,7 @@ def summary_rows(rows: list[dict]) -> list[dict]:
                 "max_instability_pct": max(r["instability_pct"] for r in mine),
                 "unstable_shapes": sum(r["instability_pct"] > 0 for r in mine),
                 "mean_train_time_s": float(np.mean([r["train_time_s"] for r in mine])),
+                "diverged_fits": sum(r["diverged_at"] is not None for r in mine),
             }
         )
     return out

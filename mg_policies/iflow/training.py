@@ -35,17 +35,23 @@ from mg_policies.iflow.field import MLPVectorField, StableVectorField
 from mg_policies.iflow.flows import flow_from_config
 
 OPTIMIZERS = {"adam": torch.optim.Adam, "adamax": torch.optim.Adamax}
+SNAPSHOT_EVERY = 100  # iterations between the snapshots a diverging fit falls back to
 CHECKPOINT_KIND = "iflow-field"
 
 
 @dataclass
 class TrainingLog:
-    """Per-iteration minibatch losses, the full-data velocity MSE before and after, wall time."""
+    """Per-iteration minibatch losses, the full-data velocity MSE before and after, wall time,
+    ``diverged_at``: the iteration where the fit stopped because its loss was not finite or the
+    flow's Jacobian singular (None if it ran to the end), and ``restored_from``: the iteration
+    whose weights it then went back to."""
 
     losses: list[float] = dataclass_field(default_factory=list)
     mse_before: float = float("nan")
     mse_after: float = float("nan")
     seconds: float = 0.0
+    diverged_at: int | None = None
+    restored_from: int | None = None
 
 
 def _as_tensor(array, dtype: torch.dtype, name: str) -> torch.Tensor:
@@ -89,6 +95,41 @@ def chart_velocities(
     return torch.cat(positions), torch.cat(velocities)
 
 
+class _BestSnapshot:
+    """Copies of the weights taken every ``SNAPSHOT_EVERY`` iterations, keeping the one whose
+    next ``SNAPSHOT_EVERY`` minibatch losses had the lowest mean (``fit``'s divergence fallback)."""
+
+    def __init__(self, params: list[nn.Parameter]):
+        self.params = params
+        self.iterations = 0
+        self.best: tuple[int, list[torch.Tensor]] | None = None
+        self.best_loss = float("inf")
+        self._start_candidate()
+
+    def _start_candidate(self) -> None:
+        self.candidate = (self.iterations, [p.detach().clone() for p in self.params])
+        self.losses: list[float] = []
+
+    def record(self, loss: float) -> None:
+        """The loss of one iteration, called after its optimiser step."""
+        self.iterations += 1
+        self.losses.append(loss)
+        if len(self.losses) == SNAPSHOT_EVERY:
+            mean = sum(self.losses) / SNAPSHOT_EVERY
+            if mean < self.best_loss:
+                self.best, self.best_loss = self.candidate, mean
+            self._start_candidate()
+
+    @torch.no_grad()
+    def restore(self) -> int:
+        """Put the best snapshot (the first one, before any complete interval) into the weights;
+        returns the iteration it was taken at."""
+        iteration, saved = self.best or self.candidate
+        for p, value in zip(self.params, saved):
+            p.copy_(value)
+        return iteration
+
+
 def fit(
     field: StableVectorField | MLPVectorField,
     demos: Sequence,
@@ -106,8 +147,13 @@ def fit(
     """Fit ``field`` in place to the demonstrations by velocity matching (module docstring).
 
     A flow with an ``initialise(paths)`` method is first started from the demonstrations' chart paths.
-    Minibatches are drawn with replacement by a ``torch.Generator`` seeded with ``seed``, so a
-    field built with the same seed and fitted with the same arguments ends with identical weights.
+    A fit that diverges (a non-finite loss, or a singular flow Jacobian: the coupling INNs'
+    unbounded scales can grow until exp(s) vanishes) stops there and leaves the field with the
+    snapshot of its weights (one every ``SNAPSHOT_EVERY`` iterations) whose next
+    ``SNAPSHOT_EVERY`` minibatch losses had the lowest mean; ``TrainingLog.diverged_at`` records
+    the iteration. A fit that does not diverge ends with its last weights. Minibatches are drawn
+    with replacement by a ``torch.Generator`` seeded with ``seed``, so a field built with the
+    same seed and fitted with the same arguments ends with identical weights.
     """
     if optimizer not in OPTIMIZERS:
         raise ValueError(f"optimizer must be one of {sorted(OPTIMIZERS)}, got {optimizer!r}")
@@ -129,14 +175,22 @@ def fit(
     log = TrainingLog(mse_before=full_mse())
     start = time.perf_counter()
     bar = tqdm(range(iterations), desc="iflow fit", disable=not progress)
+    snapshots = _BestSnapshot(params)
     for it in bar:
         index = torch.randint(len(x_hat), (batch_size,), generator=generator)
-        loss = ((field.tangent_velocity(x_hat[index]) - target[index]) ** 2).mean()
+        try:
+            loss = ((field.tangent_velocity(x_hat[index]) - target[index]) ** 2).mean()
+        except torch.linalg.LinAlgError:  # a singular flow Jacobian
+            loss = torch.tensor(float("nan"))
+        if not torch.isfinite(loss):
+            log.diverged_at, log.restored_from = it, snapshots.restore()
+            break
         opt.zero_grad()
         loss.backward()
         nn.utils.clip_grad_norm_(params, clip)
         opt.step()
         log.losses.append(loss.item())
+        snapshots.record(log.losses[-1])
         if it % 50 == 0:
             bar.set_postfix(loss=f"{log.losses[-1]:.4g}")
     log.seconds = time.perf_counter() - start

@@ -239,7 +239,10 @@ def test_eval_lasa_s2_rows_figures_and_checkpoints(tmp_path):
     meta = json.loads(path.read_text())["meta"]
     assert meta["radius"] == 2.0 and meta["iterations"] == {"bounded": 20, "coupling": 20}
     assert [(r["model"], r["shape"]) for r in rows] == [("bounded", "Angle"), ("coupling", "Angle")]
-    assert all(set(r) == {"model", "shape", "mse", "area", "dtw", "instability_pct", "train_time_s"} for r in rows)
+    assert all(
+        set(r) == {"model", "shape", "mse", "area", "dtw", "instability_pct", "train_time_s", "diverged_at"}
+        for r in rows
+    )
     assert rows[0]["instability_pct"] == 0.0  # the bounded field is stable whatever its training
     out = tmp_path / "lasa"
     assert (out / "metrics.png").stat().st_size > 0 and (out / "antipode_Angle.png").stat().st_size > 0

@@ -17,6 +17,7 @@ from mg_policies.iflow import (
     load_checkpoint,
     load_demos,
     save_checkpoint,
+    training,
 )
 
 NORTH = torch.tensor([0.0, 0.0, 1.0], dtype=torch.float64)
@@ -65,6 +66,29 @@ def test_same_seed_gives_identical_weights_and_another_seed_does_not():
     first, again, other = trained(0), trained(0), trained(1)
     assert all(torch.equal(first[k], again[k]) for k in first)
     assert any(not torch.equal(first[k], other[k]) for k in first)
+
+
+def diverging_kernel_fit(iterations):
+    """A kernel-coupling field fitted with a learning rate its unbounded scales do not survive."""
+    field = StableVectorField(S2Chart(), KernelCouplingFlow(2, features=16), speed_hidden=0)
+    return field, fit(field, curved_demos(points=40), NORTH, dt=0.02, iterations=iterations, lr=0.09, progress=False)
+
+
+def test_a_diverging_fit_stops_and_keeps_the_weights_of_its_best_snapshot(monkeypatch):
+    monkeypatch.setattr(training, "SNAPSHOT_EVERY", 10)
+    field, log = diverging_kernel_fit(1000)
+    assert log.diverged_at is not None and len(log.losses) == log.diverged_at < 1000
+    assert 0 < log.restored_from < log.diverged_at and log.restored_from % 10 == 0
+    intervals = np.array(log.losses[: log.diverged_at // 10 * 10]).reshape(-1, 10).mean(1)
+    assert np.argmin(intervals) == log.restored_from // 10  # the lowest mean of the 10 losses after it
+    assert np.isfinite(log.mse_after)
+    again, _ = diverging_kernel_fit(log.restored_from)  # the same fit stopped at that iteration
+    assert all(torch.equal(a, b) for a, b in zip(field.state_dict().values(), again.state_dict().values()))
+
+
+def test_a_fit_that_does_not_diverge_runs_every_iteration_and_says_so(trained):
+    _, log = trained
+    assert log.diverged_at is None and log.restored_from is None and len(log.losses) == 300
 
 
 def test_fit_shows_a_progress_bar(capsys):

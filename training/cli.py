@@ -347,6 +347,8 @@ def cmd_train_iflow(args: argparse.Namespace) -> None:
         args.steps,
         args.seed,
     )
+    if config["diverged_at"] is not None:
+        print(f"the fit diverged at iteration {config['diverged_at']}; kept the weights from {config['restored_from']}")
     print(f"velocity MSE {config['mse_before']:.4g} -> {config['mse_after']:.4g}; wrote {args.out}")
     print(f"goal: {config['goal']}")
 

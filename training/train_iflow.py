@@ -165,6 +165,7 @@ def train_iflow(
     config = {
         "goal": goal_point.tolist(), "chart": chart, "model": model, "demos": str(demos_path), "format": fmt,
         "dt": dt, "iterations": iterations, "seed": seed, "mse_before": log.mse_before, "mse_after": log.mse_after,
+        "diverged_at": log.diverged_at, "restored_from": log.restored_from,
     }  # fmt: skip
     save_checkpoint(out, field, config)
     return config

@@ -56,6 +56,7 @@ def test_train_iflow_fits_xyzrpy_demos_and_records_their_goal(tmp_path, capsys):
     field, config = load_checkpoint(out)
     np.testing.assert_allclose(config["goal"], xyzrpy_to_matrix(np.array([0.5, 0.0, 0.3, 0.0, 0.0, 0.0])), atol=1e-9)
     assert config["chart"] == "se3" and config["format"] == "xyzrpy" and config["mse_after"] < config["mse_before"]
+    assert config["diverged_at"] is None and config["restored_from"] is None
     point = torch.as_tensor(xyzrpy_to_matrix(straight_demos()[0, 0]), dtype=torch.float32)
     velocity = field.velocity(point, torch.as_tensor(config["goal"], dtype=torch.float32))
     assert velocity.shape == (6,) and torch.isfinite(velocity).all()

@@ -32,6 +32,8 @@ took the mean reproduction MSE from 0.328 to 0.277 but the median from 0.135 to 
 that move outward near ∂Û gained (Snake 2.08 → 0.37, Leaf_2 0.90 → 0.15, DoubleBendedLine 1.25
 → 0.37) and those that start at their farthest point and only move inward there lost (NShape
 0.12 → 1.37, Sshape 0.28 → 1.17, Sine 0.07 → 0.71), which is what the rule above tells apart.
+With the rule, ``mg eval lasa-s2`` (commit f565d01, README) measured a mean MSE of 0.161 and a
+median of 0.088 over the 30 shapes, against 0.115 and 0.074 for the coupling INN.
 """
 
 from __future__ import annotations

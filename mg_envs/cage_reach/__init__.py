@@ -4,7 +4,3 @@
 * ``scenes``: the scene format (bundled names, dicts, JSON files) and its validation.
 * ``scene_generator``: writes the six bundled scenes to `assets/cage_scenes/`.
 """
-
-from mg_envs.cage_reach.env import CageReachEnv
-
-__all__ = ["CageReachEnv"]

@@ -23,6 +23,7 @@ import pinocchio as pin
 
 from mg_envs.cage_reach.scene_generator import SCENE_DIR
 from mg_envs.core.scene import Obstacle
+from mg_envs.errors import SceneError
 from mg_envs.robots import Robot
 
 BUNDLED_SCENES = ("one_obstacle", "three_obstacles", "cross", "double_cross", "cage_1", "cage_2")
@@ -35,10 +36,6 @@ class ReachScene:
     obstacles: tuple[Obstacle, ...]
     target_position: np.ndarray
     target_rotation: np.ndarray
-
-
-class SceneError(ValueError):
-    """A scene that is not in the documented format."""
 
 
 def _vector(value: Any, where: str, source: str) -> np.ndarray:

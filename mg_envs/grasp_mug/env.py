@@ -1,26 +1,6 @@
 """`mg/GraspMug-v0`: one parallel-jaw grasp of a procedural mug, tested in MuJoCo (thesis Ch. 5).
 
-Each episode is one step. On reset a mug is drawn (seeded) from `mugs` of the family of
-`family_seed` (`mg_envs.grasp_mug.family`: "train", "held-out" or "all" of its first
-`family_size` mugs); the agent's action places the open gripper's palm and the grasp test runs
-(`GraspChecker.check`: collision, close, lift 10 cm, shake). The episode then ends.
-
-**Action → pose** (`action_to_pose`, inverse `pose_to_action`): a normalised 6-D tangent
-vector a ∈ [-1, 1]⁶ at the reference pose H_ref (the palm on the mug's axis at half its height,
-z, the approach, pointing down): the palm's position p = p_ref + `REACH` · a[:3] (the mug's
-frame) and its rotation R = Exp(π a[3:]) R_ref (a rotation vector in the mug's frame). Every
-rotation and every palm position within `REACH` (25 cm) per axis of the mug's middle is
-reachable. A sampler's 4×4 pose (the mug's frame, such as
-`mg_policies.grasp.sampling.sample_grasps`) becomes an action by `pose_to_action`.
-
-Observation: the mug's dimensions (radius, height, wall and base thickness, handle reach,
-bottom, top and thickness, the handle's azimuth as cos and sin, its style 0 round / 1 square).
-Reward 1 when the grasp held, else 0. `info`: `success` (the test's: both pads on the mug and
-under 2 cm of slip in the palm's frame after lift and shake), `collision` (the open gripper
-penetrated the mug), `slip` (None where the test stopped before it), `carried` (the mug's
-displacement in the world from the fingers' closing to the end: a held mug ends 1-4 cm short
-of the 10 cm lift, the palm's weld yielding under its weight), `pose`, `diverged` (the physics
-returned non-finite state). Not a GoalEnv: its goal, a held mug, is the same in every episode.
+Each episode is one step (`GraspMugEnv`'s docstring has the spaces, rewards and arguments).
 """
 
 from __future__ import annotations
@@ -104,15 +84,47 @@ def mug_feature_bounds() -> tuple[np.ndarray, np.ndarray]:
 
 
 class GraspMugEnv(gym.Env):
-    """One grasp of a procedural mug (module docstring).
+    """One grasp of a procedural mug, tested in MuJoCo.
 
-    Args:
-        mugs: "train", "held-out" or "all" mugs of the family's first `family_size`.
-        family_size, family_seed: the family (`mug_family(family_size, family_seed)`; the
-            defaults are those of the grasp dataset and of the shipped SE(3)-DiF).
-        render_mode: None or "rgb_array"; width, height: the image's size in pixels.
+    ## Action Space
+    `Box(-1, 1, (6,), float32)`: a normalised tangent vector a at the reference pose H_ref (the
+    palm on the mug's axis at half its height, z, the approach, pointing down). The palm's
+    position is p = p_ref + `REACH` · a[:3] (the mug's frame) and its rotation
+    R = Exp(π a[3:]) R_ref (a rotation vector in the mug's frame): `action_to_pose`, inverse
+    `pose_to_action`. Every rotation and every palm position within `REACH` (25 cm) per axis of
+    the mug's middle is reachable; a sampler's 4×4 pose (the mug's frame, such as
+    `mg_policies.grasp.sampling.sample_grasps`) becomes an action by `pose_to_action`.
 
-    Version history:
+    ## Observation Space
+    `Box((11,), float64)`: the mug's dimensions (radius, height, wall and base thickness, handle
+    reach, bottom, top and thickness, the handle's azimuth as cos and sin, its style 0 round /
+    1 square), `mug_features`. Not a GoalEnv: its goal, a held mug, is the same in every episode.
+
+    ## Rewards
+    1 when the grasp held, else 0.
+
+    ## Starting State
+    A mug drawn (seeded) from `mugs` of the family of `family_seed`
+    (`mg_envs.grasp_mug.family`: "train", "held-out" or "all" of its first `family_size` mugs),
+    free-floating at the origin, upright and at rest, with gravity off until the fingers close
+    (`mg_envs.grasp_mug.grasp_check`).
+
+    ## Episode End
+    After the one step (terminated): the open gripper is placed at the action's pose and the
+    grasp test runs (`GraspChecker.check`: collision, close, lift 10 cm, shake). `info`:
+    `success` (both pads on the mug and under 2 cm of slip in the palm's frame after lift and
+    shake), `collision` (the open gripper penetrated the mug), `slip` (None where the test
+    stopped before it), `carried` (the mug's displacement in the world from the fingers' closing
+    to the end: a held mug ends 1-4 cm short of the 10 cm lift, the palm's weld yielding under
+    its weight), `pose`, `diverged` (the physics returned non-finite state).
+
+    ## Arguments
+    - `mugs`: "train", "held-out" or "all" mugs of the family's first `family_size`.
+    - `family_size`, `family_seed`: the family (`mug_family(family_size, family_seed)`; the
+      defaults are those of the grasp dataset and of the shipped SE(3)-DiF).
+    - `render_mode`: None or "rgb_array"; `width`, `height`: the image's size in pixels.
+
+    ## Version History
     - v0: initial version.
     """
 

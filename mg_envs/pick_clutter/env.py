@@ -2,50 +2,8 @@
 obstacles (thesis Sec. 5.5.2, Fig. 5.6).
 
 Each episode is one step: the agent's action is a whole joint trajectory, executed in MuJoCo,
-after which the gripper closes and the arm lifts. The scene of an episode is a seeded layout
-(`mg_envs.pick_clutter.scene`: the mug on the table, `level` easy / medium / hard obstacles, the
-arm's start).
-
-## Action Space
-`Box(-1, 1, (WAYPOINTS * 7,), float32)`: `WAYPOINTS` arm configurations, waypoint-major, each
-joint scaled to its range (q = mid + half_range · a, `action_to_waypoints`; inverse
-`waypoints_to_action`). The last waypoint is the grasp configuration.
-
-## Execution
-1. **move** (`MOVE_S`): from the start through the waypoints at equal intervals along a C¹
-   cubic (Catmull-Rom tangents, at rest at both ends), tracked by a critically damped joint
-   servo (ω = `SERVO_OMEGA`) through the base env's computed torque (`mg_envs.core.arm_env`:
-   accelerations limited to `MAX_JOINT_ACCELERATION`, velocity and joint limits kept); the
-   gripper open;
-2. **close** (`CLOSE_S`): the arm holds the last waypoint, the fingers close (skipped, with
-   3, when the tool centre point ends more than `REACH_SLACK` from the mug's bounding sphere);
-3. **lift** (`LIFT_S`): the tool centre point rises `LIFT` m straight up (resolved rate,
-   q̇ = J⁺ v, J the tool's 6 × 7 Jacobian), then **holds** (`HOLD_S`).
-
-## Observation Space
-`Box((46,), float64)`: the start configuration (7), the mug's base position on the table (x, y)
-and its yaw as cos and sin, its 11 dimensions (`mg_envs.grasp_mug.env.mug_features`), and `MAX_OBSTACLES`
-obstacles as (x, y, z, radius), zero rows where a level has fewer.
-
-## Rewards
-1 when the pick succeeded, else 0.
-
-## Episode End
-After the one step (terminated). `info`: `success` (the mug's base ≥ `SUCCESS_HEIGHT` above
-the table at the end, touching both fingers' pads), `obstacle_contacts` and `table_contacts`
-(control steps in which the arm or gripper touched an obstacle, or the table), `mug_height`,
-`grasp_pose` (the palm's pose in the mug's frame when the move ended), `tracking_error` (the
-largest joint error during the move, rad), `diverged`. `mg record` shows the execution:
-with `render_mode="rgb_array"` the step keeps a frame every `FRAME_EVERY` control steps in
-`step_frames`.
-
-## Arguments
-`level` ("easy", "medium", "hard"), `mugs` ("train", "held-out", "all" of the family of
-`family_size`, `family_seed`: those of the grasp dataset and the shipped SE(3)-DiF),
-`render_mode`, `width`, `height`.
-
-## Version History
-- v0: initial version.
+after which the gripper closes and the arm lifts (`PickClutterEnv`'s docstring has the spaces,
+rewards and arguments).
 """
 
 from __future__ import annotations
@@ -123,7 +81,54 @@ def observation_bounds(robot) -> tuple[np.ndarray, np.ndarray]:
 
 
 class PickClutterEnv(ArmEnv):
-    """Pick a mug amidst floating obstacles with one planned joint trajectory (module docstring).
+    """Pick a mug amidst floating obstacles with one planned joint trajectory.
+
+    ## Action Space
+    `Box(-1, 1, (WAYPOINTS * 7,), float32)`: `WAYPOINTS` arm configurations, waypoint-major, each
+    joint scaled to its range (q = mid + half_range · a, `action_to_waypoints`; inverse
+    `waypoints_to_action`). The last waypoint is the grasp configuration.
+
+    ## Execution
+    1. **move** (`MOVE_S`): from the start through the waypoints at equal intervals along a C¹
+       cubic (Catmull-Rom tangents, at rest at both ends), tracked by a critically damped joint
+       servo (ω = `SERVO_OMEGA`) through the base env's computed torque (`mg_envs.core.arm_env`:
+       accelerations limited to `MAX_JOINT_ACCELERATION`, velocity and joint limits kept); the
+       gripper open;
+    2. **close** (`CLOSE_S`): the arm holds the last waypoint, the fingers close (skipped, with
+       3, when the tool centre point ends more than `REACH_SLACK` from the mug's bounding sphere);
+    3. **lift** (`LIFT_S`): the tool centre point rises `LIFT` m straight up (resolved rate,
+       q̇ = J⁺ v, J the tool's 6 × 7 Jacobian), then **holds** (`HOLD_S`).
+
+    ## Observation Space
+    `Box((46,), float64)`: the start configuration (7), the mug's base position on the table (x, y)
+    and its yaw as cos and sin, its 11 dimensions (`mg_envs.grasp_mug.env.mug_features`), and `MAX_OBSTACLES`
+    obstacles as (x, y, z, radius), zero rows where a level has fewer.
+
+    ## Rewards
+    1 when the pick succeeded, else 0.
+
+    ## Starting State
+    A seeded layout (`mg_envs.pick_clutter.scene`): a mug of the family on the table at a random
+    place and yaw, `level` easy / medium / hard floating sphere obstacles, the arm's start
+    configuration; a layout is kept only when at least two rim grasps are reachable without
+    collision.
+
+    ## Episode End
+    After the one step (terminated). `info`: `success` (the mug's base ≥ `SUCCESS_HEIGHT` above
+    the table at the end, touching both fingers' pads), `obstacle_contacts` and `table_contacts`
+    (control steps in which the arm or gripper touched an obstacle, or the table), `mug_height`,
+    `grasp_pose` (the palm's pose in the mug's frame when the move ended), `tracking_error` (the
+    largest joint error during the move, rad), `diverged`. `mg record` shows the execution:
+    with `render_mode="rgb_array"` the step keeps a frame every `FRAME_EVERY` control steps in
+    `step_frames`.
+
+    ## Arguments
+    `level` ("easy", "medium", "hard"), `mugs` ("train", "held-out", "all" of the family of
+    `family_size`, `family_seed`: those of the grasp dataset and the shipped SE(3)-DiF),
+    `render_mode`, `width`, `height`.
+
+    ## Version History
+    - v0: initial version.
 
     A new layout has a new MuJoCo model (its mug and obstacles), so `reset` builds the scene
     and sets the base env up on it again (`ArmEnv.__init__`, which only reads the model); the

@@ -3,7 +3,3 @@
 * ``scene``: the mallet, the table, the puck and the target disc.
 * ``env``: `PuckHitEnv`, its three rewards and the thesis's 18-D state.
 """
-
-from mg_envs.puck_hit.env import PuckHitEnv
-
-__all__ = ["PuckHitEnv"]

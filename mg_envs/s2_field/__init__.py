@@ -4,7 +4,3 @@
 * ``lasa``: the LASA handwriting data, planar and mapped onto S² (the demonstrations).
 * ``sphere_scene``: the render-only MuJoCo scene of the sphere.
 """
-
-from mg_envs.s2_field.env import S2VectorFieldEnv
-
-__all__ = ["S2VectorFieldEnv"]

@@ -5,7 +5,3 @@
 * ``planning``: RRT-Connect (OMPL) with shortcutting, smoothing and time parameterisation.
 * ``demos``: the cached set of RRT-Connect demonstrations.
 """
-
-from mg_envs.se2_peg.env import SE2PegEnv
-
-__all__ = ["SE2PegEnv"]

@@ -42,7 +42,7 @@ class SE2PegEnv(ArmGoalEnv):
     wide, held by link 5 beyond the tip; a wall whose front face is at x = 0.85 m with a blind
     hole 6 cm deep and 3 mm wider than the peg on each side, centred on y = 0.25 m, axis +x. A
     stable vector field on SE(2) drives the tip's pose (x, y, heading) to the insertion pose,
-    executed by operational-space control (`mg_policies.arm.osc`, task "se2").
+    executed by operational-space control (`mg_envs.core.osc`, task "se2").
 
     ## Action Space
     `Box(-1, 1, (5,), float32)`: joint velocities, scaled by the arm's velocity limits (2 rad/s),

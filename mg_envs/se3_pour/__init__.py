@@ -5,7 +5,3 @@
 * ``events``: the force pulses of the disturbance scenario and the moving pot.
 * ``env``: `SE3PourEnv`.
 """
-
-from mg_envs.se3_pour.env import SE3PourEnv
-
-__all__ = ["SE3PourEnv"]

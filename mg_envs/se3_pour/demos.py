@@ -11,7 +11,7 @@ from the pouring pose, heading within 90 degrees):
    (speed 0.25-0.4 m/s, turn rate 0.8-1.2 rad/s, at least 1.5 s);
 2. **late tilt**: the cup turns by the pouring tilt about the flange's axis (`poses`), in 1.2-2 s
    on its own minimum-jerk scale, starting up to 0.4 s before the transport ends;
-3. the arm follows this pose path by resolved rates (`mg_policies.arm.osc`, feed-forward twist
+3. the arm follows this pose path by resolved rates (`mg_envs.core.osc`, feed-forward twist
    plus a proportional correction, the goal configuration as the null-space posture): the
    joint path, every `DT`, within the joint ranges and 2 cm clear of the table, the pot and the
    floor and 1 cm between the links at every sample;
@@ -124,7 +124,7 @@ def joint_path(robot: Robot, checker, q_start: np.ndarray, path: np.ndarray, til
     configuration from then on, and then on at the pouring pose until the cup is within
     `CONVERGED` of it: (T', 7), T' >= T. None where they leave the joint ranges or come too
     close to something."""
-    from mg_policies.arm.osc import OperationalSpaceController, twist_towards
+    from mg_envs.core.osc import OperationalSpaceController, twist_towards
 
     offset = scene.cup_offset_from_flange()
     controllers = [

@@ -39,7 +39,7 @@ class SE3PourEnv(ArmGoalEnv):
     in it (12 mm radius, 10 g, real contacts); a table whose top is 40 cm high and on it a pot
     (inner radius 10 cm, walls 8 cm) at (0.6, -0.35). A stable vector field on SE(3) drives the
     cup's pose to the pouring pose (`mg_envs.se3_pour.poses`: above the pot, turned by 140
-    degrees), executed by operational-space control (`mg_policies.arm.osc`, the cup's frame at
+    degrees), executed by operational-space control (`mg_envs.core.osc`, the cup's frame at
     `tip_offset` from the flange).
 
     ## Action Space

@@ -105,7 +105,7 @@ def resolved_rates(
 ) -> np.ndarray | None:
     """The joints after `steps` kinematic steps (10 ms) of operational-space control towards the
     cup pose `target`, with `rest` as the null-space posture; None if they left the joint ranges."""
-    from mg_policies.arm.osc import OperationalSpaceController, twist_towards
+    from mg_envs.core.osc import OperationalSpaceController, twist_towards
 
     offset = scene.cup_offset_from_flange()
     osc = OperationalSpaceController(robot, "se3", rest=rest, tool_offset=offset)

@@ -3,7 +3,7 @@ the learned structured policies are measured against.
 
 From the observation (the mallet tip x_ee, the puck, the target) the policy picks a desired tip
 velocity v and turns it into joint accelerations by operational-space control on the tip's
-position (`mg_policies.arm.osc`, the tip as a tool offset, the start posture in the null space):
+position (`mg_envs.core.osc`, the tip as a tool offset, the start posture in the null space):
 
 1. **approach**: to a point `HOVER` above the strike point, then down onto it: the strike point
    lies `BACKOFF` behind the puck on the line from the target through the puck, the tip
@@ -27,8 +27,8 @@ import math
 import gymnasium as gym
 import numpy as np
 
+from mg_envs.core.osc import OperationalSpaceController
 from mg_envs.puck_hit import scene
-from mg_policies.arm.osc import OperationalSpaceController
 
 HOVER = 0.08  # m above the strike point
 BACKOFF = 0.08  # m from the puck's centre to the strike point

@@ -17,11 +17,9 @@ from typing import Any
 
 import torch
 
+from mg_envs.errors import CheckpointError
+
 FORMAT, VERSION = "mg", 1
-
-
-class CheckpointError(ValueError):
-    """A file that is not a readable mg checkpoint of the kind asked for."""
 
 
 def plain_data(value: Any, what: str) -> None:

@@ -3,7 +3,7 @@
 In task space (`space="task"`, the thesis's peg and pouring experiments, Sec. 3.4.2-3.4.3) the
 field gives the end effector's velocity at its pose x towards the goal pose, world-aligned
 (ṫ, ω) as the charts give it (`mg_policies.iflow.charts`), and operational-space control
-(`mg_policies.arm.osc`, the damped Jacobian pseudoinverse with the goal configuration as the
+(`mg_envs.core.osc`, the damped Jacobian pseudoinverse with the goal configuration as the
 null-space posture) turns it into joint velocities. In joint space (`space="joint"`, the
 configuration-space baseline) the field's velocity at q towards the goal configuration is the
 joint velocity itself. In Euler-angle space (`space="euler"`, the pouring task's baseline: a
@@ -39,8 +39,8 @@ import gymnasium as gym
 import numpy as np
 import torch
 
+from mg_envs.core.osc import OperationalSpaceController
 from mg_envs.lie.euler import matrix_to_rpy, rpy_to_matrix
-from mg_policies.arm.osc import OperationalSpaceController
 from mg_policies.iflow.charts import SE3Chart
 from mg_policies.iflow.fast_field import FastSE3Field
 from mg_policies.iflow.field import StableVectorField

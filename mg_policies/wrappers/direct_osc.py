@@ -18,7 +18,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from mg_policies.arm.osc import OperationalSpaceController, OSCGains
+from mg_envs.core.osc import OperationalSpaceController, OSCGains
 from mg_policies.common.macro_step import MacroStepWrapper
 
 

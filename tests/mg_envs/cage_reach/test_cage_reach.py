@@ -8,7 +8,8 @@ import pytest
 
 from mg_envs.cage_reach import scene_generator as cage_scenes
 from mg_envs.cage_reach.env import HOME, START_SPREAD, CageReachEnv
-from mg_envs.cage_reach.scenes import BUNDLED_SCENES, SceneError, load_scene, reach_sphere
+from mg_envs.cage_reach.scenes import BUNDLED_SCENES, load_scene, reach_sphere
+from mg_envs.errors import SceneError
 from mg_envs.robots import load_robot
 
 

@@ -6,6 +6,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from mg_envs.core.osc import OperationalSpaceController
 from mg_envs.se2_peg import scene
 from mg_envs.se2_peg.env import goal_errors, se2_goal_vector
 from mg_envs.se2_peg.scene import (
@@ -16,7 +17,6 @@ from mg_envs.se2_peg.scene import (
     START_SELF_CLEARANCE,
     START_SPREAD,
 )
-from mg_policies.arm.osc import OperationalSpaceController
 
 
 @pytest.fixture

@@ -3,7 +3,8 @@
 import pytest
 import torch
 
-from mg_policies.common.checkpoints import CheckpointError, load_payload, save_payload
+from mg_envs.errors import CheckpointError
+from mg_policies.common.checkpoints import load_payload, save_payload
 
 
 def test_round_trip_and_reserved_keys(tmp_path):

@@ -8,8 +8,8 @@ import pytest
 from support.arm_tasks import JointStateTask
 
 from mg_envs.core import arm_scene
+from mg_envs.core.osc import OperationalSpaceController, OSCGains, twist_towards
 from mg_envs.robots import load_robot
-from mg_policies.arm.osc import OperationalSpaceController, OSCGains, twist_towards
 
 IIWA_POSTURE = np.array([0.3, 0.6, -0.2, -1.2, 0.4, 0.8, 0.1])
 PLANAR_POSTURE = np.array([0.4, -0.6, 0.8, -0.5, 0.3])

@@ -6,7 +6,7 @@ PYTHON := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 
-.PHONY: test demo lint clean
+.PHONY: test test-slow demo docs lint clean
 
 $(STAMP): pyproject.toml
 	test -x $(PYTHON) || python3 -m venv $(VENV)
@@ -15,15 +15,25 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
+# The fast suite on both cores (pytest-xdist); the docs site is built by tests/test_docs.py.
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
-	$(PYTHON) -m pytest -q
+	$(VENV)/bin/lint-imports
+	$(PYTHON) -m pytest -q -n 2
+
+# The end-to-end tests marked `slow` (.ci/run runs them after `make test`).
+test-slow: $(STAMP)
+	$(PYTHON) -m pytest -q -n 2 -m slow
 
 demo: $(STAMP)
 	$(VENV)/bin/mg demo --out runs/demo
 
+docs: $(STAMP)
+	$(VENV)/bin/mkdocs build --strict
+
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/lint-imports
 
 clean:
-	rm -rf $(VENV) runs .pytest_cache
+	rm -rf $(VENV) runs build .pytest_cache

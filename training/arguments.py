@@ -11,9 +11,7 @@ import json
 import math
 from pathlib import Path
 
-
-class UsageError(ValueError):
-    """A command-line value that the command cannot use."""
+from mg_envs.errors import UsageError
 
 
 def _number(text: str, kind: type, lowest: float, what: str):

@@ -17,7 +17,8 @@ import imageio.v3 as iio
 import numpy as np
 from tqdm import tqdm
 
-from training.arguments import UsageError, make_env
+from mg_envs.errors import UsageError
+from training.arguments import make_env
 from training.policies import policy_path
 
 

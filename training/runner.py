@@ -48,7 +48,8 @@ from typing import Any
 
 from tqdm import tqdm
 
-from training.arguments import UsageError, positive_int, seed_int
+from mg_envs.errors import UsageError
+from training.arguments import positive_int, seed_int
 
 BACKENDS = ("process", "ray")
 RESULT_KEYS = ("seed", "success", "steps", "time_to_goal_s", "return")

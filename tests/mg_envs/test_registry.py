@@ -25,6 +25,10 @@ GOAL_ENV_IDS = [env_id for env_id in ENV_IDS if issubclass(env_class(env_id), Go
 # random-action steps of the long rollouts: 4000 (gymnasium) and 400 (torchrl), fewer where every
 # step is a whole episode of seconds of physics and a new scene (mg/PickClutter-v0: a pick, 6 s)
 LONG_ROLLOUT_STEPS = {"mg/PickClutter-v0": 60}
+# the long rollouts of the one-step envs (a grasp test or a pick per step) take tens of seconds:
+# .ci/run's second pass (`slow`) runs them
+SLOW_ROLLOUTS = ("mg/GraspMug-v0", "mg/PickClutter-v0")
+LONG_ROLLOUT_IDS = [pytest.param(i, marks=pytest.mark.slow) if i in SLOW_ROLLOUTS else i for i in ENV_IDS]
 
 
 def rollout(env, seed, steps=30):
@@ -98,7 +102,7 @@ def test_sb3_checker_needs_the_unwrapped_goal_env_as_for_fetchreach(env_id):
             sb3_check_env(gym.make(env_id, disable_env_checker=True), warn=True)
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", LONG_ROLLOUT_IDS)
 def test_long_random_rollouts_stay_inside_the_observation_space(env_id):
     """gymnasium's passive checker looks only at the first step; MuJoCo's soft joint limits once
     put ~9 % of CageReach's random-action observations outside its space."""
@@ -115,7 +119,7 @@ def test_long_random_rollouts_stay_inside_the_observation_space(env_id):
     assert outside == 0
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", LONG_ROLLOUT_IDS)
 def test_torchrl_rollout_stays_inside_the_specs(env_id):
     from torchrl.envs import GymEnv
 

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-import training.bench_peer as bench_peer
-from training.bench_peer import WORKER, Peer, bench_against_peer
+import training.bench.peer as bench_peer
+from training.bench.peer import WORKER, Peer, bench_against_peer
 from training.cli import main
 
 PEER = "CartPole-v1"

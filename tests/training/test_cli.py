@@ -9,7 +9,7 @@ import pytest
 from mg_policies.iflow import load_checkpoint
 from training.arguments import parse_list, parse_scenes
 from training.cli import main
-from training.eval_lasa import lasa_s2_iterations, lasa_s2_jobs
+from training.experiments.lasa import lasa_s2_iterations, lasa_s2_jobs
 
 ENV_S2 = "mg/S2VectorField-v0"
 
@@ -26,6 +26,7 @@ def test_list_prints_the_registered_ids(capsys):
     assert "mg/CageReach-v0" in capsys.readouterr().out.split()
 
 
+@pytest.mark.slow  # end to end, tens of seconds: .ci/run's second pass
 def test_bench_env_rows(tmp_path):
     wrappers = "cep,direct-osc,residual-osc,iflow-goal"  # grasp-cost plans a pick per step: its own test
     main(["bench", "env", "--steps", "50", "--wrappers", wrappers, "--json", str(tmp_path / "env.json")])
@@ -217,6 +218,7 @@ def test_bad_lists_are_rejected():
     assert parse_scenes("all")[-1] == "cage_2"
 
 
+@pytest.mark.slow  # end to end, tens of seconds: .ci/run's second pass
 def test_eval_lasa_s2_rows_figures_and_checkpoints(tmp_path):
     path = tmp_path / "lasa.json"
     main(
@@ -274,6 +276,7 @@ def test_eval_lasa_2d_rows(tmp_path):
     assert (tmp_path / "lasa2d" / "reproductions.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow  # end to end, tens of seconds: .ci/run's second pass
 def test_eval_pour_rows_figures_and_checkpoints(tmp_path, monkeypatch):
     monkeypatch.setenv("MG_CACHE_DIR", str(tmp_path / "cache"))
     path = tmp_path / "pour.json"
@@ -296,6 +299,7 @@ def test_eval_pour_rows_figures_and_checkpoints(tmp_path, monkeypatch):
     assert all(q["position_error_m"] >= 0 and 0 <= q["final_angle_rad"] <= np.pi for q in quality)
 
 
+@pytest.mark.slow  # end to end, over ten seconds: .ci/run's second pass
 def test_eval_peg_rows_figure_and_checkpoints_that_mg_record_replays(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("MG_CACHE_DIR", str(tmp_path / "cache"))
     path = tmp_path / "peg.json"

@@ -79,6 +79,7 @@ def test_process_pool_gives_the_serial_rows(serial_rows, process_rows):
     assert process_rows == serial_rows
 
 
+@pytest.mark.slow  # end to end, tens of seconds: .ci/run's second pass
 def test_ray_gives_the_process_pool_rows(process_rows):
     # ray is in the dev extra; skip only where it could not be installed.
     pytest.importorskip("ray")

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from training.cli import main
-from training.epoch_log import EpochLog, LogState, read_progress
+from training.train.epoch_log import EpochLog, LogState, read_progress
 
 
 def rows_of(path):
@@ -15,6 +15,7 @@ def rows_of(path):
         return list(csv.DictReader(handle))
 
 
+@pytest.mark.slow  # end to end, tens of seconds: .ci/run's second pass
 def test_ppo_through_cep_on_cage_reach_trains_and_mg_eval_policy_reloads_it(tmp_path, capsys):
     out = tmp_path / "run"
     main(["train", "mg/CageReach-v0", "--algo", "ppo", "--wrapper", "cep", "--timesteps", "2000", "--out", str(out)])
@@ -34,6 +35,7 @@ def test_ppo_through_cep_on_cage_reach_trains_and_mg_eval_policy_reloads_it(tmp_
     assert json.loads((tmp_path / "again.json").read_text())["rows"] == first["rows"]  # deterministic
 
 
+@pytest.mark.slow  # end to end, over ten seconds: .ci/run's second pass
 def test_sac_resumes_a_run_with_its_model_and_replay_buffer(tmp_path):
     out = tmp_path / "run"
     command = ["train", "mg/PuckHit-v0", "--algo", "sac", "--wrapper", "direct-osc", "--epoch-steps", "150",
@@ -52,6 +54,7 @@ def test_sac_resumes_a_run_with_its_model_and_replay_buffer(tmp_path):
     assert model.num_timesteps == 450 and model.replay_buffer.size() == 450
 
 
+@pytest.mark.slow  # end to end, tens of seconds: .ci/run's second pass
 def test_torchrl_ppo_with_two_envs_trains_and_reloads(tmp_path):
     out = tmp_path / "run"
     main(["train", "mg/PuckHit-v0", "--algo", "torchrl-ppo", "--wrapper", "cep", "--envs", "2", "--timesteps",
@@ -124,6 +127,7 @@ def test_a_used_folder_and_a_resume_of_another_run_are_usage_errors(tmp_path, ca
     assert capsys.readouterr().err.strip().endswith("it is not the folder of an `mg train` run")
 
 
+@pytest.mark.slow  # end to end, tens of seconds: .ci/run's second pass
 def test_eval_puck_rl_rows_figure_and_a_longer_budget_continues_the_runs(tmp_path, capsys):
     path, out = tmp_path / "puck.json", tmp_path / "runs"
     command = ["eval", "puck-rl", "--policies", "direct,cep", "--rewards", "r2", "--algos", "ppo", "--seeds", "1",
@@ -141,6 +145,7 @@ def test_eval_puck_rl_rows_figure_and_a_longer_budget_continues_the_runs(tmp_pat
     assert len(read_progress(out / "cep-r2-ppo-s0" / "progress.csv")) == 2  # one epoch of 600 steps, then the next
 
 
+@pytest.mark.slow  # end to end, over ten seconds: .ci/run's second pass
 def test_sb3_with_two_envs_in_subprocesses_counts_both_envs_steps(tmp_path):
     out = tmp_path / "run"
     main(["train", "mg/PuckHit-v0", "--algo", "ppo", "--wrapper", "direct-osc", "--envs", "2", "--timesteps", "600",

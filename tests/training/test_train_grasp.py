@@ -6,11 +6,11 @@ import json
 import pytest
 import torch
 
+from mg_envs.errors import UsageError
 from mg_policies.grasp.checkpoint import load_grasp_dif
 from mg_policies.grasp.training import GraspDiFTrainer, TrainSettings
-from training.arguments import UsageError
 from training.cli import main
-from training.train_grasp import train_grasp_dif_run
+from training.train.grasp import train_grasp_dif_run
 
 DATASET = {"count": 5, "grasps_per_mug": 12, "seed": 0}  # mugs 0-3 train, mug 4 held out
 SETTINGS = TrainSettings(iterations=6, batch_grasps=16, sdf_points=64)
@@ -25,6 +25,7 @@ def _run(out, resume=False, settings=SETTINGS):
     return train_grasp_dif_run(out, DATASET, settings, hidden=32, resume=resume, checkpoint_every=2, progress=False)
 
 
+@pytest.mark.slow  # end to end, tens of seconds: .ci/run's second pass
 def test_an_interrupted_run_resumes_to_the_weights_of_an_uninterrupted_one(tmp_path, cache, monkeypatch):
     info = _run(tmp_path / "straight")
     assert info["iteration"] == 6 and info["training_mugs"] == [0, 1, 2, 3]
@@ -54,6 +55,7 @@ def test_an_interrupted_run_resumes_to_the_weights_of_an_uninterrupted_one(tmp_p
         _run(tmp_path / "empty", resume=True)
 
 
+@pytest.mark.slow  # end to end, tens of seconds: .ci/run's second pass
 def test_eval_grasp_writes_rows_per_model_and_its_figures(tmp_path, cache):
     _run(tmp_path / "run")
     checkpoint, out = str(tmp_path / "run" / "grasp_dif.pt"), str(tmp_path / "eval")

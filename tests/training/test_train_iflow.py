@@ -10,7 +10,7 @@ import torch
 from mg_envs.lie import se3
 from mg_policies.iflow import load_checkpoint
 from training.cli import main
-from training.train_iflow import karcher_mean, xyzrpy_to_matrix
+from training.train.iflow import karcher_mean, xyzrpy_to_matrix
 
 
 def test_xyzrpy_rows_are_rz_ry_rx_poses():

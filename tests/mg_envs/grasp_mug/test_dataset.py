@@ -33,6 +33,7 @@ def test_candidate_poses_are_rigid_and_put_the_tool_centre_on_the_pair():
     assert np.all(mug.sdf(tcp) < 0.016)  # within DEPTH of the pair's midpoint, in the material
 
 
+@pytest.mark.slow  # end to end, over ten seconds: .ci/run's second pass
 def test_the_dataset_is_deterministic_per_seed_and_its_outcomes_replay(tmp_path, monkeypatch):
     monkeypatch.setenv("MG_CACHE_DIR", str(tmp_path / "a"))
     first = grasp_dataset(2, 12, seed=3, progress=False)

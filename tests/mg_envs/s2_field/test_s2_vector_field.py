@@ -19,6 +19,7 @@ def random_points(n, seed):
     return s2.random((n,), generator=torch.Generator().manual_seed(seed)).numpy()
 
 
+@pytest.mark.slow  # end to end, tens of seconds: .ci/run's second pass
 def test_the_env_stays_on_the_sphere_for_1e5_random_steps():
     env = S2VectorFieldEnv(start="uniform")
     env.reset(seed=0)

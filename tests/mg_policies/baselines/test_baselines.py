@@ -93,6 +93,7 @@ def test_reaches_a_free_target(method, goal, seconds):
     assert row["success"] and not row["collision"], row
 
 
+@pytest.mark.slow  # end to end, over ten seconds: .ci/run's second pass
 def test_rmp_avoids_one_obstacle(record_property):
     """10 s episodes from 3 starts: never a collision (reaching is recorded, not asserted)."""
     rows = [

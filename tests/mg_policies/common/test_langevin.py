@@ -85,6 +85,7 @@ def test_annealed_langevin_reaches_the_mode_on_the_plane():
     torch.testing.assert_close(end, MEAN.expand(64, 2), atol=1e-4, rtol=0)
 
 
+@pytest.mark.slow  # end to end, over ten seconds: .ci/run's second pass
 def test_annealed_langevin_on_se3_stays_on_the_group_and_reaches_the_target():
     generator = torch.Generator().manual_seed(3)
     target = se3.exp(torch.tensor([0.3, -0.2, 0.5, 0.4, -0.8, 0.2], dtype=torch.float64))

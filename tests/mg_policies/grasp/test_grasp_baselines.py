@@ -3,6 +3,7 @@
 import itertools
 
 import numpy as np
+import pytest
 import torch
 
 from mg_envs.grasp_mug.mug import MugShape
@@ -47,6 +48,7 @@ def _rim_grasps(count: int, seed: int) -> np.ndarray:
     return (rim @ se3.exp(noise)).numpy()
 
 
+@pytest.mark.slow  # end to end, over ten seconds: .ci/run's second pass
 def test_the_vae_learns_where_the_grasps_are(one_torch_thread):
     codes = torch.zeros((1, 16))
     grasps = [_rim_grasps(200, 0)]
@@ -57,6 +59,7 @@ def test_the_vae_learns_where_the_grasps_are(one_torch_thread):
     assert np.linalg.norm(np.median(sampled[:, :3, 3], axis=0) - [-0.035, 0.0, 0.18]) < 0.02
 
 
+@pytest.mark.slow  # end to end, over ten seconds: .ci/run's second pass
 def test_the_classifier_tells_the_datas_successes_from_random_poses(one_torch_thread):
     codes = torch.zeros((1, 16))
     good = _rim_grasps(150, 0)

@@ -2,6 +2,7 @@
 training."""
 
 import numpy as np
+import pytest
 import torch
 
 from mg_envs.grasp_mug.mug import MugShape
@@ -55,6 +56,7 @@ def test_the_energy_reads_the_gripper_points_in_the_objects_frame():
     assert not torch.allclose(model.energy(H, model.codes(objects), 0.1), energy)  # the noise level conditions it
 
 
+@pytest.mark.slow  # end to end, over ten seconds: .ci/run's second pass
 def test_training_lowers_the_denoising_and_sdf_losses(one_torch_thread):
     shapes = [MugShape(), MugShape(radius=0.033, handle_style="square")]
     generator = torch.Generator().manual_seed(0)

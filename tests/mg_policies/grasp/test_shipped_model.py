@@ -2,6 +2,7 @@
 a mug it never saw."""
 
 import numpy as np
+import pytest
 import torch
 
 from mg_envs.grasp_mug.family import is_held_out, mug_family
@@ -21,6 +22,7 @@ def test_the_shipped_model_records_how_it_was_made():
     assert not any(is_held_out(i) for i in info["training_mugs"])
 
 
+@pytest.mark.slow  # end to end, over ten seconds: .ci/run's second pass
 def test_its_grasps_hold_on_a_held_out_mug(one_torch_thread):
     """Mug 19 is held out; `mg eval grasp` measured 67 % of 200 samples holding there (the
     dataset's antipodal candidates hold 38 % over all mugs)."""

@@ -91,6 +91,7 @@ def pour_env(**kwargs):
     return env
 
 
+@pytest.mark.slow  # end to end, over ten seconds: .ci/run's second pass
 def test_an_se3_latent_field_brings_the_cup_to_the_pouring_pose_and_follows_a_moving_pot():
     from mg_policies.iflow import SE3Chart
 

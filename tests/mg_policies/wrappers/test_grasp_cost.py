@@ -36,6 +36,7 @@ def test_a_preference_from_above_turns_the_planned_approach_down(one_torch_threa
     assert approach[2] < -0.7, approach
 
 
+@pytest.mark.slow  # end to end, tens of seconds: .ci/run's second pass
 def test_graspcost_passes_the_env_checkers_and_is_seeded(one_torch_thread):
     env = structured_wrapper("grasp-cost", gym.make("mg/PickClutter-v0"), particles=3)
     with warnings.catch_warnings():

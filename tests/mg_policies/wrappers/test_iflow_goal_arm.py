@@ -61,6 +61,7 @@ def test_spaces_gymnasiums_checker_and_the_recorded_spec(checkpoint):
         gymnasium_check_env(env, skip_render_check=True)
 
 
+@pytest.mark.slow  # end to end, over ten seconds: .ci/run's second pass
 def test_the_neutral_action_reproduces_the_plain_field_policy_exactly(checkpoint):
     wrapped = IFlowGoal(gym.make(ENV_ID), checkpoint=checkpoint, inner_steps=10)
     plain = gym.make(ENV_ID)
@@ -76,6 +77,7 @@ def test_the_neutral_action_reproduces_the_plain_field_policy_exactly(checkpoint
         assert reward_w == reward_p  # the agent step's reward: its last inner step's
 
 
+@pytest.mark.slow  # end to end, tens of seconds: .ci/run's second pass
 def test_an_offset_action_moves_the_goal_pose_in_the_goal_frame(checkpoint):
     env = IFlowGoal(gym.make(ENV_ID), checkpoint=checkpoint, inner_steps=50, max_offset=0.2, max_angle=0.3)
     env.reset(seed=0)
@@ -102,6 +104,7 @@ def test_an_arm_env_needs_a_task_space_checkpoint(tmp_path):
         IFlowGoal(gym.make(ENV_ID), checkpoint=joints, max_angle=4.0)
 
 
+@pytest.mark.slow  # end to end, tens of seconds: .ci/run's second pass
 def test_on_the_pour_an_offset_action_moves_the_cups_goal_in_se3(tmp_path):
     from mg_envs.lie import se3
     from mg_policies.iflow import SE3Chart

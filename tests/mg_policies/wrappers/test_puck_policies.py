@@ -35,6 +35,7 @@ def test_untrained_cep_brings_the_mallet_to_the_puck_and_moves_it_without_touchi
     assert moved > 0.01
 
 
+@pytest.mark.slow  # end to end, tens of seconds: .ci/run's second pass
 def test_random_velocities_never_touch_the_table_with_cep_and_do_without_it():
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, (300, 3)).astype(np.float32)

@@ -11,11 +11,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from training.policies import ENV_POLICIES
+from mg_envs.task import task_of
 from training.runner import EpisodeJob, episode_seeds, run_episodes, summarise
 
 ENV_ID = "mg/CageReach-v0"
-POLICIES = ENV_POLICIES[ENV_ID]
+POLICIES = task_of(ENV_ID).policies
 
 
 def cage_jobs(

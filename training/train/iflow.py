@@ -28,12 +28,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from mg_envs.errors import UsageError
 from mg_envs.lie import s2, se2, se3
 from mg_envs.lie.euler import rpy_to_matrix
 from mg_policies.iflow import S2Chart, SE2Chart, SE3Chart, fit, load_demos, save_checkpoint
 from mg_policies.iflow.charts import UNIT_TOLERANCE
 from mg_policies.iflow.models import build_field as build_named_field
-from training.arguments import UsageError
 
 CHARTS = ("s2", "se2", "se3")
 FORMATS = ("matrix", "xyzrpy")

@@ -112,7 +112,7 @@ def ablation(
     scenes: list[str], particles: list[int], steps: list[int], goal: str, episodes: int, seed: int, **runner
 ) -> list[dict[str, Any]]:
     """Successes per particles x steps setting (thesis Table 4.6), same starts for every setting."""
-    from training.eval_cage import cage_jobs
+    from training.experiments.cage import cage_jobs
     from training.runner import run_episodes, summarise
 
     jobs = []

@@ -5,7 +5,7 @@ For every level, `episodes` layouts of `mg/PickClutter-v0` (episode k's reset se
 `mg_policies.pick.policy` plans the pick on one torch thread (the plan's seconds, the mug's
 code fitted beforehand) and the env executes it. The grasp classifier of `joint-classifier` and
 `joint-classifier-logp` is trained here as `mg eval grasp` trains it
-(`training.eval_grasp.train_dataset_classifier`, on DiF's codes and the checkpoint's dataset) and
+(`training.experiments.grasp.train_dataset_classifier`, on DiF's codes and the checkpoint's dataset) and
 saved in OUT/classifier.pt.
 
 Rows `{"method", "particles", "level", "episodes", "success", "plan_time_s"}` (success the
@@ -28,7 +28,7 @@ from mg_envs.pick_clutter.env import PickClutterEnv, waypoints_to_action
 from mg_policies.grasp import baselines
 from mg_policies.grasp.checkpoint import load_grasp_dif
 from mg_policies.pick.policy import CLASSIFIER_METHODS, PickPlanner
-from training.eval_grasp import checkpoint_dataset, train_dataset_classifier
+from training.experiments.grasp import checkpoint_dataset, train_dataset_classifier
 
 
 @dataclass(frozen=True)

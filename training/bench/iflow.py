@@ -26,7 +26,7 @@ from mg_envs.lie import s2, se2, se3
 from mg_policies.iflow import S2Chart, SE2Chart, SE3Chart, StableVectorField
 from mg_policies.iflow.fast_field import FastSE3Field
 from mg_policies.iflow.models import build_field
-from training import eval_pour as pour
+from training.experiments import pour
 
 CHARTS = ("s2", "se2", "se3")
 MODELS = ("bounded", "bounded-numpy", "coupling", "mlp")

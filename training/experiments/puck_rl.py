@@ -3,7 +3,7 @@ Fig. 4.13): CEP conditioned by ψ (Eq. 4.38) against direct (Eq. 4.36) and resid
 operational-space control, under the rewards r1, r2 and r3, with PPO and SAC (or TD3, DDPG,
 torchrl's PPO), over several seeds.
 
-Every (policy, reward, algorithm, seed) is one `mg train` run (`training.train_agent`, the
+Every (policy, reward, algorithm, seed) is one `mg train` run (`training.train.agent`, the
 thesis's hyperparameters, 3000-agent-step epochs = 10 episodes) in `OUT/<policy>-<reward>-
 <algo>-s<seed>`; a run already there is reused, and continued (`--resume`) when it did fewer
 timesteps than asked, so a longer budget extends an earlier evaluation. After training, the
@@ -25,9 +25,11 @@ from typing import Any
 
 import numpy as np
 
-from training.epoch_log import read_progress
-from training.train_agent import PUCK_ENV, RunConfig, train_agent
+from training.train.agent import train_agent
+from training.train.epoch_log import read_progress
+from training.train.run_config import RunConfig
 
+ENV_ID = "mg/PuckHit-v0"
 POLICIES = {"direct": "direct-osc", "residual": "residual-osc", "cep": "cep"}
 REWARDS = ("r1", "r2", "r3")
 EVAL_SEED = 10000
@@ -55,11 +57,11 @@ def run_folder(out: Path, policy: str, reward: str, algo: str, seed: int) -> Pat
 
 def train_and_evaluate(run: PuckRun) -> dict[str, Any]:
     """One run (module docstring): trained, reused or continued, then evaluated."""
-    from training.eval_policy import eval_policy
+    from training.experiments.policy import eval_policy
 
     folder = Path(run.out)
     config = RunConfig(
-        env_id=PUCK_ENV,
+        env_id=ENV_ID,
         algo=run.algo,
         wrapper=POLICIES[run.policy],
         env_kwargs={"reward": run.reward},

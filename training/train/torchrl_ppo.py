@@ -20,8 +20,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from training.epoch_log import EpochLog
-from training.train_agent import RunConfig, make_env
+from training.train.epoch_log import EpochLog
+from training.train.run_config import RunConfig, make_env
 
 INFO_KEYS = ("success", "table_contacts", "collision")  # what the epoch log reads from an episode's last info
 

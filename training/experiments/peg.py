@@ -38,8 +38,7 @@ FRACTIONS = (0.01, 0.05, 0.1, 0.25, 0.5, 1.0)
 DEMOS = 1000
 # the SE(2) chart's box on the goal-frame log coordinates ρ (m): the demonstrations stay within
 # 0.9 m of the goal, 90 degrees of its heading; a tighter box leaves the bounded flow more room to
-# deform where the data are (100 demos, 3000 iterations: 10 Euler steps and a 2.5 m box reached
-# 50 % success in 50 episodes, 20 steps and 1.5 m 100 %)
+# deform where the data are (docs/results/design_choices.md)
 SE2_HALF_EXTENTS = (1.5, 1.5)
 ENV_ID = "mg/SE2Peg-v0"
 

@@ -1,11 +1,11 @@
 """`mg bench env --peer`: mg envs and a peer env from another Python, timed in turns.
 
 The peer (e.g. gymnasium-robotics' FetchReach-v4, whose mujoco pin cannot share mg's venv)
-runs in a worker process of the peer Python, training/peer_worker.py, which speaks JSON lines
+runs in a worker process of the peer Python, training/bench/peer_worker.py, which speaks JSON lines
 over its stdin and stdout. Both sides make their env with `gym.make(id,
 disable_env_checker=True)`, so both step through the same wrappers: TimeLimit (where the id
 registers max_episode_steps) around OrderEnforcing, and no PassiveEnvChecker. Both time the
-same loop, `training.peer_worker.timed_steps`, in their own process: random actions sampled
+same loop, `training.bench.peer_worker.timed_steps`, in their own process: random actions sampled
 beforehand, time.perf_counter around only the step loop, resets on terminated or truncated
 inside it. After an untimed warm-up block on each side, each round runs mg's block of
 `steps` and then the peer's; the worker waits on its stdin while mg's env runs, and mg waits
@@ -31,15 +31,11 @@ from pathlib import Path
 import gymnasium as gym
 from tqdm import tqdm
 
-from training.arguments import UsageError
-from training.peer_worker import describe, timed_steps
+from mg_envs.errors import PeerError, UsageError
+from training.bench.peer_worker import describe, timed_steps
 
 WORKER = Path(__file__).with_name("peer_worker.py")
 START_TIMEOUT_S = 120  # importing gymnasium and making the env; stepping has no limit
-
-
-class PeerError(RuntimeError):
-    """The peer worker died or answered out of protocol."""
 
 
 class Peer:

@@ -10,8 +10,9 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from training.epoch_log import collided, succeeded
-from training.train_agent import RunConfig, make_env, sb3_class
+from training.train.epoch_log import collided, succeeded
+from training.train.run_config import RunConfig, make_env
+from training.train.sb3 import sb3_class
 
 
 def trained_policy(config: RunConfig, out: Path, env):
@@ -21,7 +22,7 @@ def trained_policy(config: RunConfig, out: Path, env):
         from tensordict import TensorDict
         from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-        from training.torchrl_ppo import load_actor
+        from training.train.torchrl_ppo import load_actor
 
         actor = load_actor(config, out, env.observation_space.shape[0], env.action_space.shape[0])
 

@@ -9,11 +9,11 @@ from __future__ import annotations
 from dataclasses import asdict
 from pathlib import Path
 
+from mg_envs.errors import UsageError
 from mg_envs.grasp_mug.dataset import grasp_dataset
 from mg_policies.grasp.checkpoint import load_grasp_dif, save_grasp_dif
 from mg_policies.grasp.model import GraspDiF
 from mg_policies.grasp.training import GraspDiFTrainer, TrainSettings
-from training.arguments import UsageError
 
 CHECKPOINT = "grasp_dif.pt"
 

@@ -1,9 +1,9 @@
 """`mg bench env`: env steps per second under random actions, next to raw `mj_step` per second
 of the same MuJoCo model in the same run; and, for every structured-policy wrapper an env takes
-(`mg_policies.wrappers.structured_wrapper`; `iflow-goal` on S² only, an arm's field needs a
-checkpoint), agent steps per second under random actions and the low-level env steps per
+(its task's declaration, `mg_envs.task.Task.wrappers`; `iflow-goal` on S² only, an arm's
+field needs a checkpoint), agent steps per second under random actions and the low-level env steps per
 second they make. `--peer`, timing against an env of another Python in turns, is
-training.bench_peer."""
+training.bench.peer."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import time
 import gymnasium as gym
 from tqdm import tqdm
 
-from training.peer_worker import timed_steps
+from training.bench.peer_worker import timed_steps
 from training.registry import mg_env_ids  # imports mg_envs, which sets MUJOCO_GL before mujoco loads
 
 # mujoco is imported in the functions, after mg_envs: imported first, it would pick GLFW
@@ -57,15 +57,17 @@ class _CountSteps(gym.Wrapper):
 
 
 def wrapper_rows(env_id: str, wrappers: list[str], steps: int, seed: int) -> list[dict]:
-    """Agent and low-level steps per second of each of `wrappers` that `env_id` takes."""
+    """Agent and low-level steps per second of each of `wrappers` that `env_id`'s task declares
+    and that runs without arguments."""
+    from mg_envs.task import task_of
     from mg_policies.wrappers import structured_wrapper
 
     rows = []
-    for name in wrappers:
+    for name in (name for name in wrappers if name in task_of(env_id).wrappers):
         counter = _CountSteps(gym.make(env_id, disable_env_checker=True))
         try:
             env = structured_wrapper(name, counter)
-        except (TypeError, ValueError):  # a wrapper for other envs
+        except (TypeError, ValueError):  # a wrapper that needs arguments (an arm's IFlowGoal: a checkpoint)
             continue
         env.reset(seed=seed)
         env.action_space.seed(seed)

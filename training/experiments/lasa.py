@@ -53,9 +53,8 @@ STARTS = 500
 ROLLOUT_DT = 0.05  # s, Euler step on S² of the instability roll-outs
 HORIZON_S = 20.0  # 8x the demonstrations' 2.5 s
 TOLERANCE = 0.05  # rad
-# Training iterations per model when `mg eval lasa-s2` is not given --iterations. The stretched
-# bounded flow is as good at 1000 as at 3000 (mean MSE over the 30 shapes, seed 0: README);
-# the coupling INNs still improve from 1000 to 3000.
+# Training iterations per model when `mg eval lasa-s2` is not given --iterations (why these:
+# docs/results/design_choices.md).
 DEFAULT_ITERATIONS = {"bounded": 1000, "coupling": 3000, "kernel": 3000, "mlp": 3000}
 
 

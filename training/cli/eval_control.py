@@ -1,0 +1,112 @@
+"""`mg eval cage | puck-rl | policy`: the control and RL experiments' arguments and runs."""
+
+from __future__ import annotations
+
+import argparse
+
+from training.arguments import positive_int, seed_int, torch_device
+
+
+def cmd_eval_cage(args: argparse.Namespace) -> None:
+    from pathlib import Path
+
+    from training.arguments import parse_list, parse_scenes
+    from training.experiments.cage import POLICIES, evaluate_cage, plot_successes
+    from training.report import report, run_metadata
+    from training.runner import runner_kwargs
+
+    methods = parse_list(args.methods, tuple(POLICIES), "methods")
+    cep_options = {"particles": args.particles, "steps": args.steps, "method": args.optimizer, "device": args.device}
+    meta = run_metadata(args.seed, episodes=args.episodes, cep=cep_options)
+    rows, _ = evaluate_cage(
+        methods, parse_scenes(args.scenes), args.goal, args.episodes, args.seed, cep_options, **runner_kwargs(args)
+    )
+    report("eval cage", rows, meta, args.json)
+    if args.json:
+        figure = Path(args.json).with_suffix(".png")
+        plot_successes(rows, figure)
+        print(f"wrote {figure}")
+
+
+def cmd_eval_puck_rl(args: argparse.Namespace) -> None:
+    from pathlib import Path
+
+    from training.arguments import parse_list
+    from training.experiments.puck_rl import POLICIES, REWARDS, plot_puck_rl, puck_rl_runs, train_and_evaluate
+    from training.report import report, run_metadata
+    from training.runner import run_jobs, runner_kwargs
+    from training.train.run_config import ALGOS
+
+    policies = parse_list(args.policies, tuple(POLICIES), "policies")
+    rewards = parse_list(args.rewards, REWARDS, "rewards")
+    algos = parse_list(args.algos, ALGOS, "algos")
+    out = Path(args.out or (Path(args.json).with_suffix("") if args.json else "runs/puck_rl"))
+    runs = puck_rl_runs(policies, rewards, algos, args.seeds, args.timesteps, args.seed, out, args.eval_episodes)
+    meta = run_metadata(args.seed, seeds=args.seeds, timesteps=args.timesteps, eval_episodes=args.eval_episodes,
+                        out=str(out))  # fmt: skip
+    rows = run_jobs(train_and_evaluate, runs, desc="eval puck-rl", unit="run", **runner_kwargs(args))
+    out.mkdir(parents=True, exist_ok=True)
+    plot_puck_rl(runs, out / "puck_rl.png")
+    report("eval puck-rl", rows, meta, args.json)
+    print(f"wrote {out}/puck_rl.png and one mg train run per row in {out}/ (mg eval policy reloads each)")
+
+
+def cmd_eval_policy(args: argparse.Namespace) -> None:
+    from training.experiments.policy import eval_policy
+    from training.report import report, run_metadata
+
+    meta = run_metadata(args.seed, run=str(args.folder), episodes=args.episodes)
+    config, rows = eval_policy(args.folder, args.episodes, args.seed)
+    report(
+        "eval policy", rows, {**meta, "env": config.env_id, "algo": config.algo, "wrapper": config.wrapper}, args.json
+    )
+    successes = sum(row["success"] for row in rows)
+    collisions = sum(row["collision"] for row in rows)
+    mean_return = sum(row["return"] for row in rows) / len(rows)
+    print(f"{successes}/{len(rows)} successes, {collisions} with a collision, mean return {mean_return:.2f}")
+
+
+def add_eval_cage(subparsers) -> None:
+    """`mg eval cage`."""
+    from training.runner import add_runner_arguments
+
+    cage = subparsers.add_parser("cage", help="reaching through clutter: CEP, RMP, APF (thesis Tables 4.2, 4.3)")
+    cage.add_argument("--methods", default="cep,rmp,apf", help="comma-separated: cep, rmp, apf (default all three)")
+    cage.add_argument("--scenes", default="all", help="scene names, 'all' or JSON paths (default all)")
+    cage.add_argument("--goal", choices=("position", "pose"), default="position")
+    cage.add_argument("--particles", type=positive_int, default=50, help="CEP particles (default 50)")
+    cage.add_argument("--steps", type=positive_int, default=1, help="CEP optimisation steps (default 1)")
+    cage.add_argument("--optimizer", choices=("cem", "rwr"), default="cem")
+    cage.add_argument("--device", type=torch_device, default="cpu", help="torch device of the CEP particles")
+    add_runner_arguments(cage, episodes=100)
+    cage.set_defaults(run=cmd_eval_cage)
+
+
+def add_eval_puck_rl(subparsers) -> None:
+    """`mg eval puck-rl`."""
+    from training.runner import add_job_arguments
+
+    puck = subparsers.add_parser(
+        "puck-rl", help="RL through CEP, direct and residual OSC on mg/PuckHit-v0 (thesis Fig. 4.13)"
+    )
+    puck.add_argument("--policies", default="all", help="direct, residual, cep or all")
+    puck.add_argument("--rewards", default="all", help="r1, r2, r3 or all")
+    puck.add_argument("--algos", default="ppo,sac", help="ppo, sac, td3, ddpg, torchrl-ppo or all (default ppo,sac)")
+    puck.add_argument("--seeds", type=positive_int, default=2, help="training seeds per setting (default 2)")
+    puck.add_argument("--timesteps", type=positive_int, default=30000, help="agent steps per run (default 30000)")
+    puck.add_argument(
+        "--eval-episodes", type=positive_int, default=10, help="deterministic episodes after training (default 10)"
+    )
+    puck.add_argument("--out", default=None, help="the runs and the figure (default: the JSON path without .json)")
+    add_job_arguments(puck)
+    puck.set_defaults(run=cmd_eval_puck_rl)
+
+
+def add_eval_policy(subparsers) -> None:
+    """`mg eval policy DIR`."""
+    policy = subparsers.add_parser("policy", help="reload an agent trained by mg train and run it")
+    policy.add_argument("folder", metavar="DIR", help="the run's folder (mg train's --out)")
+    policy.add_argument("--episodes", type=positive_int, default=10, help="episodes (default 10)")
+    policy.add_argument("--seed", type=seed_int, default=0, help="seed of the first episode; the next ones count up")
+    policy.add_argument("--json", default=None, metavar="PATH", help="write the result document here")
+    policy.set_defaults(run=cmd_eval_policy)

@@ -1,0 +1,152 @@
+"""`mg train ENV_ID | iflow | grasp-dif`: the trainers' arguments and runs."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from training.arguments import positive_float, positive_int, seed_int
+
+
+def cmd_train_agent(args: argparse.Namespace) -> None:
+    from training.arguments import json_object
+    from training.train.agent import train_agent
+    from training.train.run_config import RunConfig
+
+    config = RunConfig(
+        env_id=args.env_id,
+        algo=args.algo,
+        wrapper=args.wrapper,
+        env_kwargs=json_object(args.env_kwargs, "--env-kwargs"),
+        wrapper_kwargs=json_object(args.wrapper_kwargs, "--wrapper-kwargs"),
+        hyperparameters=json_object(args.hyperparameters, "--hyperparameters"),
+        timesteps=args.timesteps,
+        seed=args.seed,
+        envs=args.envs,
+        epoch_steps=args.epoch_steps,
+    )
+    try:
+        summary = train_agent(config, args.out, resume=args.resume)
+    except KeyboardInterrupt:
+        sys.exit(f"interrupted; the last checkpoint is in {args.out}: add --resume to the same command to continue")
+    nan = float("nan")
+    row = {"return_mean": nan, "success_rate": nan, "collisions_total": 0, **(summary["last_epoch"] or {})}
+    print(
+        f"{args.algo} on {args.env_id} ({args.wrapper}): {summary['timesteps']} timesteps, {summary['epochs']} epochs; "
+        f"last epoch: return {row['return_mean']:.2f}, success {row['success_rate']:.2f}, "
+        f"collisions so far {row['collisions_total']}"
+    )
+    print(f"wrote {args.out}/ (run.json, progress.csv, tensorboard/, the model); mg eval policy {args.out} reloads it")
+
+
+def cmd_train_iflow(args: argparse.Namespace) -> None:
+    from training.train.iflow import train_iflow
+
+    config = train_iflow(
+        args.demos,
+        args.format,
+        args.chart,
+        args.goal,
+        args.dt,
+        args.out,
+        args.model,
+        args.iterations,
+        args.steps,
+        args.seed,
+    )
+    if config["diverged_at"] is not None:
+        print(f"the fit diverged at iteration {config['diverged_at']}; kept the weights from {config['restored_from']}")
+    print(f"velocity MSE {config['mse_before']:.4g} -> {config['mse_after']:.4g}; wrote {args.out}")
+    print(f"goal: {config['goal']}")
+
+
+def cmd_train_grasp_dif(args: argparse.Namespace) -> None:
+    from mg_policies.grasp.training import TrainSettings
+    from training.train.grasp import train_grasp_dif_run
+
+    settings = TrainSettings(
+        iterations=args.iterations, batch_grasps=args.batch, learning_rate=args.learning_rate, seed=args.seed
+    )
+    dataset = {"count": args.mugs, "grasps_per_mug": args.grasps_per_mug, "seed": args.data_seed}
+    try:
+        info = train_grasp_dif_run(
+            args.out, dataset, settings, args.hidden, args.resume, args.workers, args.checkpoint_every
+        )
+    except KeyboardInterrupt:
+        sys.exit(f"interrupted; the last checkpoint is in {args.out}: add --resume to the same command to continue")
+    print(
+        f"{info['iteration']} iterations in {info['seconds']:.0f} s: DSM loss {info['dsm_last']:.3g}, "
+        f"SDF RMSE {100 * info['sdf_last'] ** 0.5:.2f} cm; wrote {args.out}/grasp_dif.pt"
+    )
+
+
+def add_train_agent(trainers) -> None:
+    from mg_policies.wrappers.by_name import WRAPPER_NAMES
+    from training.train.run_config import ALGOS
+
+    agent = trainers.add_parser(
+        "agent",
+        help="an RL agent through a structured policy: mg train ENV_ID --algo ppo --wrapper cep ...",
+        description="Train an RL agent (SB3 or torchrl) whose action is a structured policy's parameters.",
+    )
+    agent.add_argument("env_id", help="a registered id, e.g. mg/PuckHit-v0 (see mg list)")
+    agent.add_argument("--algo", choices=ALGOS, required=True)
+    agent.add_argument(
+        "--wrapper", choices=WRAPPER_NAMES, default="none", help="the structured policy the agent acts through"
+    )
+    agent.add_argument("--wrapper-kwargs", default="{}", help="its arguments as JSON, e.g. '{\"inner_steps\": 10}'")
+    agent.add_argument("--env-kwargs", default="{}", help='env arguments as JSON, e.g. \'{"reward": "r3"}\'')
+    agent.add_argument(
+        "--hyperparameters", default="{}", help="JSON overrides of the algorithm's (thesis Tables A.3-A.5 on PuckHit)"
+    )
+    agent.add_argument("--timesteps", type=positive_int, required=True, help="agent steps in all (over every env)")
+    agent.add_argument(
+        "--envs", type=positive_int, default=1, help="envs stepped together, in subprocesses (default 1)"
+    )
+    agent.add_argument(
+        "--epoch-steps", type=positive_int, default=3000, help="agent steps per logged epoch (default 3000)"
+    )
+    agent.add_argument("--seed", type=seed_int, default=0)
+    agent.add_argument("--out", required=True, help="the run's folder (new, or the interrupted run's with --resume)")
+    agent.add_argument("--resume", action="store_true", help="continue the run in --out up to --timesteps")
+    agent.set_defaults(run=cmd_train_agent)
+
+
+def add_train_iflow(trainers) -> None:
+    """`mg train iflow`."""
+    iflow = trainers.add_parser("iflow", help="a stable vector field from your demonstrations (.npy / .npz)")
+    iflow.add_argument("--demos", required=True, help="a .npy (N, T, ...) or .npz (one array per trajectory)")
+    iflow.add_argument(
+        "--format", choices=("matrix", "xyzrpy"), default="matrix", help="points or x,y,z,roll,pitch,yaw rows"
+    )
+    iflow.add_argument("--chart", choices=("s2", "se2", "se3"), required=True, help="the manifold of the points")
+    iflow.add_argument(
+        "--goal", default="mean-final", help="mean-final (Karcher mean of the last points) or a .npy point"
+    )
+    iflow.add_argument("--dt", type=positive_float, default=0.01, help="seconds between points (default 0.01)")
+    iflow.add_argument("--model", choices=("bounded", "coupling", "mlp"), default="bounded")
+    iflow.add_argument("--iterations", type=positive_int, default=3000, help="training iterations (default 3000)")
+    iflow.add_argument("--steps", type=positive_int, default=20, help="Euler steps of the bounded flow (default 20)")
+    iflow.add_argument("--seed", type=seed_int, default=0)
+    iflow.add_argument("--out", required=True, help="the checkpoint to write (.pt)")
+    iflow.set_defaults(run=cmd_train_iflow)
+
+
+def add_train_grasp_dif(trainers) -> None:
+    """`mg train grasp-dif`."""
+    grasp = trainers.add_parser("grasp-dif", help="SE(3)-DiF, the diffusion grasp energy, on the procedural mugs")
+    grasp.add_argument("--out", required=True, help="the run's folder: grasp_dif.pt is written there")
+    grasp.add_argument(
+        "--mugs", type=positive_int, default=40, help="mugs in the dataset (default 40; 1 in 5 held out)"
+    )
+    grasp.add_argument("--grasps-per-mug", type=positive_int, default=200, help="tested grasps per mug (default 200)")
+    grasp.add_argument("--data-seed", type=seed_int, default=0, help="the dataset's seed (default 0)")
+    grasp.add_argument("--iterations", type=positive_int, default=20000, help="training iterations (default 20000)")
+    grasp.add_argument("--batch", type=positive_int, default=128, help="grasps per iteration (default 128)")
+    grasp.add_argument("--learning-rate", type=positive_float, default=1e-3, help="Adam's, cosine-annealed")
+    grasp.add_argument("--hidden", type=positive_int, default=64, help="the networks' width (default 64)")
+    grasp.add_argument("--seed", type=seed_int, default=0, help="weights and batches (default 0)")
+    grasp.add_argument("--workers", type=positive_int, default=1, help="processes generating the dataset")
+    grasp.add_argument("--checkpoint-every", type=positive_int, default=500, help="iterations between checkpoints")
+    grasp.add_argument("--resume", action="store_true", help="continue the run in --out up to --iterations")
+    grasp.set_defaults(run=cmd_train_grasp_dif)

@@ -1,0 +1,1 @@
+"""`mg eval ...`: one module per experiment (its jobs, rows and figures)."""

@@ -1,0 +1,79 @@
+"""`mg train ENV_ID --algo ...`: an RL agent acting through a structured policy (thesis Sec.
+4.4-4.5.3, Fig. 4.12), with Stable-Baselines3 (ppo, sac, td3, ddpg) or torchrl (torchrl-ppo).
+
+The agent sees the env's observation flattened (a `GoalEnv`'s observation, achieved and
+desired goals, one vector) and acts on the wrapper's normalised action space
+(`mg_policies.wrappers.structured_wrapper`). A run's folder holds:
+
+- `run.json`: the configuration (env, wrapper, algorithm, hyperparameters, seed, budget) that
+  `mg eval policy` and `--resume` rebuild the run from;
+- `progress.csv` and `tensorboard/`: one row per epoch (`training.train.epoch_log`);
+- `model.zip` (SB3) or `model.pt` (torchrl) and `state.json` (timesteps done), written at
+  every epoch's end and on Ctrl-C, so that `--resume` continues an interrupted run; the envs
+  start new episodes on resuming. The off-policy algorithms' `replay_buffer.pkl` is written on
+  Ctrl-C and at the end only (the thesis's 200k transitions take 100 MB).
+
+Hyperparameters: `training.train.run_config`. The trainers: `training.train.sb3` and
+`training.train.torchrl_ppo`.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+from mg_envs.errors import UsageError
+from training.train.checkpoints import Checkpoints
+from training.train.epoch_log import EpochLog, LogState
+from training.train.run_config import ALGOS, RunConfig, default_hyperparameters, make_env
+
+
+def train_agent(config: RunConfig, out: str | Path, resume: bool = False, progress: bool = True) -> dict[str, Any]:
+    """Train (or, with `resume`, continue) the run `config` in the folder `out`, with a progress
+    bar unless `progress` is False; returns the last epoch's row and where the run stands."""
+    import torch
+
+    out = Path(out)
+    if config.algo not in ALGOS:
+        raise UsageError(f"unknown --algo {config.algo!r}; choose from {list(ALGOS)}")
+    if config.algo == "torchrl-ppo" and importlib.util.find_spec("torchrl") is None:
+        raise UsageError("--algo torchrl-ppo needs torchrl: pip install 'mg[torchrl]' (pip install -e '.[torchrl]')")
+    checkpoints = Checkpoints(out)
+    if resume:
+        if not (out / "run.json").is_file():
+            raise UsageError(f"--resume: {out} holds no `mg train` run (run.json) to resume")
+        saved = RunConfig.read(out)
+        if (saved.env_id, saved.algo, saved.wrapper) != (config.env_id, config.algo, config.wrapper):
+            raise UsageError(
+                f"--resume: {out} holds a run of {saved.algo} on {saved.env_id} with {saved.wrapper!r}, "
+                f"not {config.algo} on {config.env_id} with {config.wrapper!r}"
+            )
+        config = RunConfig(**{**asdict(saved), "timesteps": config.timesteps})
+        state = LogState(**{k: v for k, v in checkpoints.state().items() if k in LogState.__dataclass_fields__})
+        if state.timesteps >= config.timesteps:
+            raise UsageError(f"--resume: the run has done {state.timesteps} timesteps already; ask for more")
+    else:
+        if out.exists() and any(out.iterdir()):
+            raise UsageError(f"{out} is not empty: give a new --out folder, or --resume to continue the run there")
+        config.hyperparameters = {**default_hyperparameters(config.algo, config.env_id), **config.hyperparameters}
+        make_env(config).close()  # a bad env, wrapper or argument fails here, before any file is written
+        out.mkdir(parents=True, exist_ok=True)
+        config.write(out)
+        state = None
+    torch.set_num_threads(1)  # small networks: a second thread only competes with the envs
+    gamma = float(config.hyperparameters.get("gamma", 0.99))
+    log = EpochLog(out, config.envs, gamma, config.epoch_steps, state)
+    try:
+        if config.algo == "torchrl-ppo":
+            from training.train.torchrl_ppo import train_torchrl_ppo
+
+            train_torchrl_ppo(config, out, log, checkpoints, resume, progress)
+        else:
+            from training.train.sb3 import train_sb3
+
+            train_sb3(config, out, log, checkpoints, resume, progress)
+    finally:
+        log.close()
+    return {"timesteps": log.state.timesteps, "epochs": log.state.epochs, "last_epoch": log.last_row}

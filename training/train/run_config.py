@@ -1,0 +1,82 @@
+"""What an `mg train ENV_ID` run is rebuilt from (`run.json`), its hyperparameters, and the env
+its agent acts in.
+
+Hyperparameters start from the task's declaration (`mg_envs.task.Task.hyperparameters`: the
+thesis's Tables A.3-A.5 on `mg/PuckHit-v0`), else the trainer's defaults (SB3's own; SB3's PPO
+defaults for torchrl-ppo); `--hyperparameters JSON` overrides either.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+from mg_envs.errors import UsageError
+from mg_envs.task import ALGORITHMS, task_of
+
+SB3_ALGOS = ("ppo", "sac", "td3", "ddpg")
+ALGOS = ALGORITHMS  # the SB3 algorithms and torchrl-ppo
+TORCHRL_DEFAULTS = {  # SB3's PPO defaults, 128-128 networks
+    "learning_rate": 3e-4,
+    "n_steps": 2048,
+    "batch_size": 64,
+    "gamma": 0.99,
+    "clip_range": 0.2,
+    "n_epochs": 10,
+    "net_arch": [128, 128],
+}
+
+
+@dataclass
+class RunConfig:
+    """Everything a run is rebuilt from (`run.json`)."""
+
+    env_id: str
+    algo: str
+    wrapper: str = "none"
+    env_kwargs: dict = field(default_factory=dict)
+    wrapper_kwargs: dict = field(default_factory=dict)
+    hyperparameters: dict = field(default_factory=dict)
+    timesteps: int = 10000
+    seed: int = 0
+    envs: int = 1
+    epoch_steps: int = 3000
+
+    def write(self, out: Path) -> None:
+        (out / "run.json").write_text(json.dumps(asdict(self), indent=2) + "\n")
+
+    @classmethod
+    def read(cls, out: Path) -> RunConfig:
+        path = Path(out) / "run.json"
+        if not path.is_file():
+            raise UsageError(f"{out} holds no run.json: it is not the folder of an `mg train` run")
+        return cls(**json.loads(path.read_text()))
+
+
+def default_hyperparameters(algo: str, env_id: str) -> dict[str, Any]:
+    """The task's own for `algo` where its declaration has them, else the trainer's defaults."""
+    task = task_of(env_id)
+    if task is not None and algo in task.hyperparameters:
+        return json.loads(json.dumps(task.hyperparameters[algo]))
+    return dict(TORCHRL_DEFAULTS) if algo == "torchrl-ppo" else {}
+
+
+def make_env(config: RunConfig, render_mode: str | None = None) -> gym.Env:
+    """The env the agent acts in: made, wrapped by the structured policy, observation flattened."""
+    from mg_policies.wrappers import structured_wrapper
+    from training.arguments import make_env as make_registered
+
+    kwargs = {**config.env_kwargs, **({"render_mode": render_mode} if render_mode else {})}
+    env = make_registered(config.env_id, **kwargs)
+    try:
+        env = structured_wrapper(config.wrapper, env, **config.wrapper_kwargs)
+    except (TypeError, ValueError) as error:
+        wrapper = f"{config.wrapper!r} {config.wrapper_kwargs}"
+        raise UsageError(f"cannot wrap {config.env_id} with {wrapper}: {error}") from None
+    if isinstance(env.observation_space, gym.spaces.Dict):
+        env = gym.wrappers.FlattenObservation(env)
+    return env

@@ -1,4 +1,5 @@
-"""The README's Python examples run as written and print what the README says they print."""
+"""The README's Python examples run as written and print what the README says they print; the
+README stays a front page (the set-up commands, links into the docs that exist)."""
 
 import contextlib
 import io
@@ -12,14 +13,14 @@ def python_blocks() -> list[str]:
     return re.findall(r"```python\n(.*?)```", README.read_text(), re.S)
 
 
-def test_readme_examples_run_in_order_and_reach_their_goals(tmp_path, monkeypatch):
+def test_readme_examples_run_in_order_and_reach_their_goals(tmp_path, monkeypatch, one_torch_thread):
     """One namespace for all blocks, as a reader pasting them into one session; the CEP
-    episode reaches the target without collision, the S² field policy reaches the goal and the
-    peg's field inserts the peg without contact, the pouring field pours all 4 balls."""
+    episode reaches the target without collision, the S² field policy reaches the goal, and
+    CEPVelocity with ψ = 0 brings the mallet to the puck without touching the table."""
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setenv("MG_CACHE_DIR", str(tmp_path / "cache"))  # the peg and pour demonstrations
+    monkeypatch.setenv("MG_CACHE_DIR", str(tmp_path / "cache"))
     blocks = python_blocks()
-    assert len(blocks) >= 4
+    assert len(blocks) == 3
     namespace: dict = {}
     printed = {}
     for block in blocks:
@@ -31,12 +32,16 @@ def test_readme_examples_run_in_order_and_reach_their_goals(tmp_path, monkeypatc
     s2_policy = next(b for b in blocks if "FieldPolicy(" in b)
     assert printed[cep_episode] == ["True", "False"]  # success, collision
     assert printed[s2_policy] == ["True"]
-    peg_episode = next(b for b in blocks if "ArmFieldPolicy(field, env)" in b)
-    assert printed[peg_episode] == ["True", "False"]  # success, collision
-    pour_episode = next(b for b in blocks if 'gym.make("mg/SE3Pour-v0"' in b)
-    assert printed[pour_episode] == ["True", "4"]  # success, balls in the pot
     assert (tmp_path / "runs" / "sshape_field.pt").is_file()
     puck_episode = next(b for b in blocks if "CEPVelocity(gym.make" in b)
     assert printed[puck_episode] == ["0", "True"]  # no table contact, the mallet at the puck
-    grasp_episodes = next(b for b in blocks if "dif_grasp_policy(env" in b)
-    assert printed[grasp_episodes] == ["2"]  # grasps held of 5
+
+
+def test_readme_is_a_front_page_whose_links_exist():
+    text = README.read_text()
+    assert len(text.splitlines()) <= 150
+    assert "make test" in text and "make demo" in text
+    links = re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", text)
+    assert any(link.startswith("docs/results/") for link in links)
+    missing = [link for link in links if "://" not in link and not (README.parent / link).exists()]
+    assert not missing, f"README links to missing files: {missing}"

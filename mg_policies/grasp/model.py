@@ -19,9 +19,7 @@ units of `LENGTH_UNIT` (1/8 m) so that its inputs and outputs are of order one.
 The score is s_θ(H, z, k) = −DE_θ/DH (`mg_policies.grasp.dsm.left_gradient`). `sdf(x, z)` is
 the encoder's distance head alone, trained on the objects' SDF (Alg. 7's joint SDF loss).
 Activations are SiLU: smooth, so that the score and its training gradients are. The default
-width is 64: trained alike (`mg train grasp-dif`, 20,000 iterations), the 64-wide model held
-51.6 % of its grasps on the held-out mugs against 45.7 % for a 128-wide one, and samples in a
-third of its time.
+width is 64 (the measurements behind it: docs/results/design_choices.md).
 """
 
 from __future__ import annotations

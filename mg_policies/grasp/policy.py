@@ -6,9 +6,8 @@ through the env's pose → action mapping (`mg_envs.grasp_mug.env.pose_to_action
 shape code is the model's own for its training mugs and one fitted to the mug's SDF for any
 other (`mg_policies.grasp.codes`).
 
-The filter matters: on 7 mugs × 100 samples the 8 of lowest energy held 38 % of the time (the
-energy's deepest minima often push a pad into a thin wall) and the 8 of lowest energy among
-those outside the mug 55 % (all samples: 46 %)."""
+The filter matters: the energy's deepest minima often push a pad into a thin wall
+(the measurements behind it: docs/results/design_choices.md)."""
 
 from __future__ import annotations
 

@@ -1,8 +1,7 @@
 """`FastSE3Field`: one SE(3) velocity query of a fitted stable field in float64 numpy.
 
 A control loop asks the field for one pose at a time, where torch spends its time dispatching
-small operations (`mg bench iflow`: 7 ms per SE(3) query of a 20-step bounded field, 2 ms of it
-in the chart). `FastSE3Field(field)` takes a snapshot of a `StableVectorField` on an
+small operations (`mg bench iflow` times both). `FastSE3Field(field)` takes a snapshot of a `StableVectorField` on an
 `SE3Chart` through a `BoundedFlow` (its effective, Lipschitz-normalised weights and ψ(0) at
 every step, from `BoundedFlow._prepare`; the latent gain's network) and evaluates the same
 formulas for one pose: the chart's Log (`mg_envs.lie.numpy_fast.se3_log`), the flow's Euler

@@ -58,8 +58,7 @@ class BoundedFlow(nn.Module):
     ``time_dependent=True`` feeds the step's start time t = k/K to the network, ψ(x, t): the
     flow of a time-varying field, which can move points along paths an autonomous flow cannot
     (its trajectories never cross), with the same bounds (Lip in x ≤ Lip in (x, t) ≤ c, and
-    ψ̃(0, t) = 0 at every t). Fitted to LASA BendedLine on S² (2 rad, 3000 iterations) it
-    reproduced the demonstrations with MSE 0.53 rad², against 1.07 for the autonomous flow.
+    ψ̃(0, t) = 0 at every t).
 
     A bound on Lip(h)/K is what makes the *discretised* map a bijection: with an unbounded ψ as
     in LieFlows (``S2DynamicFlows``: a 512-unit tanh MLP, K = 5), fitting LASA S² Sshape here

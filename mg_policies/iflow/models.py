@@ -17,9 +17,7 @@ from mg_policies.iflow.field import MLPVectorField, StableVectorField
 from mg_policies.iflow.flows import BoundedFlow, CouplingFlow, KernelCouplingFlow
 
 MODELS = ("bounded", "coupling", "kernel", "mlp")
-# Euler steps of the bounded flow (5 in the authors' code). On LASA S² at 2 rad, 3000 iterations,
-# 20 steps reproduced BendedLine with MSE 0.17 and GShape 0.05 (10 steps: 0.53 and 0.50); on the
-# peg, 100 demos: 20 steps 100 % success, 10 steps (and a 2.5 m chart box) 50 %
+# Euler steps of the bounded flow (5 in the authors' code; why 20: docs/results/design_choices.md)
 BOUNDED_STEPS = 20
 STRETCH_UNITS = 16
 

@@ -26,14 +26,10 @@ against ~0.5 across at LASA's scale) where paths start on it. It runs once (a fu
 the weights), and every weight stays learnable; the other terms start small (wⱼ = 0.1) with
 centres spread over [0, π].
 
-On by default for the bounded flow on ball covers (``models.build_field``). On the 30 LASA S²
-shapes at π − 0.1 (20 steps, 1000 iterations, seed 0, one fit each), compressing every shape
-took the mean reproduction MSE from 0.328 to 0.277 but the median from 0.135 to 0.163: those
-that move outward near ∂Û gained (Snake 2.08 → 0.37, Leaf_2 0.90 → 0.15, DoubleBendedLine 1.25
-→ 0.37) and those that start at their farthest point and only move inward there lost (NShape
-0.12 → 1.37, Sshape 0.28 → 1.17, Sine 0.07 → 0.71), which is what the rule above tells apart.
-With the rule, ``mg eval lasa-s2`` (commit f565d01, README) measured a mean MSE of 0.161 and a
-median of 0.088 over the 30 shapes, against 0.115 and 0.074 for the coupling INN.
+On by default for the bounded flow on ball covers (``models.build_field``): compressing every
+shape helps those that move outward near ∂Û and hurts those that start at their farthest point
+and only move inward there, which is what the rule above tells apart
+(the measurements behind it: docs/results/design_choices.md).
 """
 
 from __future__ import annotations

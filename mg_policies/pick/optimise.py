@@ -16,12 +16,9 @@ left the jaw rattling by centimetres).
 The clearance costs (`collision`, `mug`) are annealed too: their weights rise from
 `clearance_floor` of theirs to all of them, quadratically, over the first `clearance_ramp` of
 the steps, then stay. With full weights from the start, a particle that met an obstacle on its
-way to the mug stayed pressed against it (on the hard level 73 % of particles never reached
-the mug, all of them in contact); softened early, a trajectory may cut through an obstacle
-while it finds the mug and is pushed clear of it as the weight rises. On 20 hard layouts with
-25 particles (`max_step` 0.1, `prior_scale` 0.01) the plans picked the mug 4 times without the
-ramp and 7 times with it; with the ramp and `prior_scale` 0.02 (the defaults) 11 times
-(`mg eval pick` has the full numbers: README). The plan is the particle of lowest J(τ, eps),
+way to the mug stayed pressed against it; softened early, a trajectory may cut through an
+obstacle while it finds the mug and is pushed clear of it as the weight rises
+(the measurements behind it: docs/results/design_choices.md). The plan is the particle of lowest J(τ, eps),
 all weights full, at the end.
 """
 

@@ -19,11 +19,11 @@ $(STAMP): pyproject.toml
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/lint-imports
-	$(PYTHON) -m pytest -q -n 2
+	$(PYTHON) -m pytest -q -n 2 --dist worksteal --durations=10
 
 # The end-to-end tests marked `slow` (.ci/run runs them after `make test`).
 test-slow: $(STAMP)
-	$(PYTHON) -m pytest -q -n 2 -m slow
+	$(PYTHON) -m pytest -q -n 2 --dist worksteal --durations=10 -m slow
 
 demo: $(STAMP)
 	$(VENV)/bin/mg demo --out runs/demo

@@ -20,12 +20,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-import gymnasium as gym
-import numpy as np
 import pytest
 import yaml
 
-from mg_envs.task import DOCSTRING_SECTIONS, Task, declared_tasks
+from mg_envs.task import Task, declared_tasks
 from mg_policies.wrappers import WRAPPER_NAMES
 from training.cli.main import build_parser
 from training.registry import mg_env_ids
@@ -37,7 +35,8 @@ SHELLS = ("bash", "sh", "console")
 ASSIGNMENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*=\S*$")
 
 # pages whose examples take minutes (demonstrations generated, then a full fit): `pytest -m slow`
-SLOW_PAGES = {"envs/se2_peg.md", "envs/se3_pour.md", "guides/demonstrations.md", "guides/training.md"}
+SLOW_PAGES = {"envs/se2_peg.md", "envs/se3_pour.md", "guides/demonstrations.md", "guides/training.md",
+              "policies/pick.md"}
 
 # page -> {text that picks the block: what it prints, as words}; a trailing "..." matches a prefix
 PRINTS = {
@@ -220,26 +219,6 @@ def test_file_blocks_compile(page):
     for info, body in fences(page):
         if language(info) == "py":
             compile(body, f"docs/{page}: {info}", "exec")
-
-
-def test_the_adding_a_task_guide_declares_a_task_that_passes_its_checks():
-    files = {info.partition("title=")[2].strip('"'): body for info, body in fences("guides/adding-a-task.md")}
-    env_module: dict = {"__name__": "walk_home_env"}
-    exec(compile(files["mg_envs/walk_home/env.py"], "env.py", "exec"), env_module)
-    env_class = env_module["WalkHomeEnv"]
-    assert all(section in env_class.__doc__ for section in DOCSTRING_SECTIONS)
-    env = gym.wrappers.TimeLimit(env_class(), max_episode_steps=100)
-    policy = env_module["walk_home"](env, 0)
-    obs, info = env.reset(seed=0)
-    for _ in range(100):
-        obs, reward, terminated, truncated, info = env.step(policy(obs))
-        if terminated or truncated:
-            break
-    assert info["success"] and np.abs(obs[0]) < 0.1
-    declaration: dict = {}
-    exec(compile(files["mg_envs/walk_home/task.py"], "task.py", "exec"), declaration)
-    task = declaration["TASK"]
-    assert task.problems(importing=False) == [] and task.id not in gym.registry
 
 
 @pytest.mark.parametrize("page", [page for page in PAGES if any(language(i) in SHELLS for i, _ in fences(page))])

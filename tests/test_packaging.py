@@ -1,6 +1,7 @@
-"""What `pip install .` ships is declared in pyproject.toml: a subpackage or an asset file it does
-not name is left out of the wheel, while the editable install of `make test` still finds it.
-These are the fast checks of that; `.ci/check_wheel` installs the wheel and runs it."""
+"""What `pip install .` ships: the packages setup.py finds and the asset files pyproject.toml
+declares. A folder of modules without an `__init__.py` or an asset file not declared is left out
+of the wheel, while the editable install of `make test` still finds it. These are the fast
+checks of that; `.ci/check_wheel` installs the wheel and runs it."""
 
 import tomllib
 from pathlib import Path
@@ -18,13 +19,21 @@ def package_folder(package: str) -> Path:
     return ROOT / mapped[package] if package in mapped else ROOT.joinpath(*package.split("."))
 
 
-def test_packages_names_every_package_of_the_checkout():
-    listed = set(SETUPTOOLS["packages"])
-    tops = {package.partition(".")[0] for package in listed}
-    inits = [init for top in tops for init in (ROOT / top).rglob("__init__.py")]
-    on_disk = {".".join(init.parent.relative_to(ROOT).parts) for init in inits}
-    assert listed == on_disk | set(SETUPTOOLS["package-dir"]), "pyproject.toml: [tool.setuptools] packages"
-    assert all((package_folder(package) / "__init__.py").is_file() for package in listed)
+TOPS = ("mg_envs", "mg_policies", "training")
+
+
+def found_packages() -> set[str]:
+    """The packages setup.py gives setuptools."""
+    from setuptools import find_packages
+
+    return {*find_packages(where=str(ROOT), include=[f"{top}*" for top in TOPS]), "mg_envs.assets"}
+
+
+def test_every_folder_of_modules_is_a_package_that_ships():
+    folders = {path.parent for top in TOPS for path in (ROOT / top).rglob("*.py") if "__pycache__" not in path.parts}
+    modules = {".".join(folder.relative_to(ROOT).parts) for folder in folders}
+    assert modules - found_packages() == set(), "a folder of modules without an __init__.py is left out of the wheel"
+    assert all((package_folder(package) / "__init__.py").is_file() for package in found_packages())
 
 
 def test_assets_is_the_checkouts_assets_folder():

@@ -58,9 +58,10 @@ class GraspCost(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """The planner's cost as the action of a `mg/PickClutter-v0` env (module docstring).
 
     Args:
-        env: a `mg/PickClutter-v0` env; particles: the planner's trajectories; seed: the shape
-        codes' fits for mugs the model was not trained on; checkpoint: an SE(3)-DiF checkpoint
-        (default the shipped one).
+        env: a `mg/PickClutter-v0` env.
+        particles: the planner's trajectories.
+        seed: the shape codes' fits for mugs the model was not trained on.
+        checkpoint: an SE(3)-DiF checkpoint (default the shipped one).
     """
 
     def __init__(self, env: gym.Env, particles: int = 25, seed: int = 0, checkpoint: str | None = None):

@@ -25,9 +25,10 @@ GOAL_ENV_IDS = [env_id for env_id in ENV_IDS if issubclass(env_class(env_id), Go
 # random-action steps of the long rollouts: 4000 (gymnasium) and 400 (torchrl), fewer where every
 # step is a whole episode of seconds of physics and a new scene (mg/PickClutter-v0: a pick, 6 s)
 LONG_ROLLOUT_STEPS = {"mg/PickClutter-v0": 60}
-# the long rollouts of the one-step envs (a grasp test or a pick per step) take tens of seconds:
+# the long rollouts of the one-step envs (a grasp test or a pick per step) and of the pour (5
+# physics steps of a 7-DoF arm and 4 balls per env step) take tens of seconds:
 # .ci/run's second pass (`slow`) runs them
-SLOW_ROLLOUTS = ("mg/GraspMug-v0", "mg/PickClutter-v0")
+SLOW_ROLLOUTS = ("mg/GraspMug-v0", "mg/PickClutter-v0", "mg/SE3Pour-v0")
 LONG_ROLLOUT_IDS = [pytest.param(i, marks=pytest.mark.slow) if i in SLOW_ROLLOUTS else i for i in ENV_IDS]
 
 

@@ -1,6 +1,13 @@
-"""The docs' guide "Adding a task", followed step by step: one folder (an env and its `task.py`)
-and one line (the declaration module in `mg_envs.TASK_MODULES`) put a task in gymnasium's
-registry, `mg list` and `mg record --policy`."""
+"""The docs' guide "Adding a task" (docs/guides/adding-a-task.md), followed step by step with its
+own files: one folder (`mg_envs/walk_home/`: env.py and task.py) and one line (the declaration
+module in `mg_envs.TASK_MODULES`) put the task in gymnasium's registry, `mg list` and
+`mg record --policy`, and its declaration passes its checks.
+
+The folder is written to a temporary overlay of the `mg_envs` package (its `__path__`), not into
+the checkout."""
+
+import re
+from pathlib import Path
 
 import gymnasium as gym
 import pytest
@@ -9,96 +16,39 @@ import mg_envs
 from mg_envs import task as declarations
 from training.cli import main
 
-ENV = '''import gymnasium as gym
-import numpy as np
+GUIDE = Path(__file__).resolve().parents[2] / "docs" / "guides" / "adding-a-task.md"
 
 
-class WalkHomeEnv(gym.Env):
-    """A point on a line walks to the origin (the guide's throwaway task).
-
-    ## Action Space
-    `Box(-1, 1, (1,), float32)`: the step, in units of `speed`.
-
-    ## Observation Space
-    `Box(-10, 10, (1,), float64)`: the position.
-
-    ## Rewards
-    Minus the distance to the origin.
-
-    ## Starting State
-    A position drawn uniformly in [-5, 5].
-
-    ## Episode End
-    Success within 0.1 of the origin (terminated); the time limit truncates.
-
-    ## Arguments
-    `speed` (per step), `render_mode` ("rgb_array"), `width`, `height`.
-    """
-
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
-    control_dt = 0.1
-
-    def __init__(self, speed=0.5, render_mode=None, width=64, height=64):
-        self.speed, self.render_mode, self.size = speed, render_mode, (height, width)
-        self.action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
-        self.observation_space = gym.spaces.Box(-10.0, 10.0, (1,), np.float64)
-
-    def reset(self, *, seed=None, options=None):
-        super().reset(seed=seed)
-        self.x = self.np_random.uniform(-5.0, 5.0, 1)
-        return self.x.copy(), {"success": False}
-
-    def step(self, action):
-        self.x = np.clip(self.x + self.speed * np.asarray(action, dtype=float), -10.0, 10.0)
-        success = bool(abs(self.x[0]) < 0.1)
-        return self.x.copy(), -float(abs(self.x[0])), success, False, {"success": success}
-
-    def render(self):
-        frame = np.zeros((*self.size, 3), np.uint8)
-        frame[:, int((self.x[0] + 10.0) / 20.0 * (self.size[1] - 1))] = 255
-        return frame
-
-
-def walk_home(env, seed):
-    return lambda obs: np.clip(-obs / env.unwrapped.speed, -1.0, 1.0).astype(np.float32)
-'''
-
-TASK = '''
-from mg_envs.task import Task
-
-TASK = Task(
-    id="mg/WalkHome-v0",
-    entry_point="mg_walk_home.env:WalkHomeEnv",
-    max_episode_steps=100,
-    summary="a point on a line walks to the origin",
-    policies={"walk-home": "mg_walk_home.env:walk_home"},
-)
-'''
+def guide_files() -> dict[str, str]:
+    """The guide's file blocks (```py title="path"), by path."""
+    return dict(re.findall(r'^```py title="([^"]+)"\n(.*?)^```', GUIDE.read_text(), re.S | re.M))
 
 
 @pytest.fixture
-def walk_home_folder(tmp_path, monkeypatch):
-    """Step 1 of the guide: the task's folder (on the path, as a folder of mg_envs would be)."""
-    folder = tmp_path / "mg_walk_home"
-    folder.mkdir()
-    (folder / "__init__.py").write_text('"""The guide\'s throwaway task."""\n')
-    (folder / "env.py").write_text(ENV)
-    (folder / "task.py").write_text(TASK)
-    monkeypatch.syspath_prepend(str(tmp_path))
-    yield "mg_walk_home.task"
+def walk_home(tmp_path, monkeypatch):
+    """Step 1 and 2 of the guide: the task's folder with its env, its declaration and an
+    `__init__.py`, in an overlay of mg_envs; the declaration's module name."""
+    files = guide_files()
+    for path in ("mg_envs/walk_home/env.py", "mg_envs/walk_home/task.py"):
+        (tmp_path / path).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / path).write_text(files[path])
+    (tmp_path / "mg_envs" / "walk_home" / "__init__.py").write_text('"""The guide\'s throwaway task."""\n')
+    monkeypatch.setattr(mg_envs, "__path__", [*mg_envs.__path__, str(tmp_path / "mg_envs")])
+    line = re.findall(r'"(mg_envs\.[\w.]+)",', files["mg_envs/__init__.py"])[-1]  # step 3: the line it adds
+    yield line
     gym.registry.pop("mg/WalkHome-v0", None)
     declarations._DECLARED.pop("mg/WalkHome-v0", None)
 
 
 def test_one_folder_and_one_line_add_a_task_to_the_registry_mg_list_and_mg_record(
-    walk_home_folder, tmp_path, monkeypatch, capsys
+    walk_home, tmp_path, monkeypatch, capsys
 ):
-    # step 2, the one line: the declaration module joins mg_envs.TASK_MODULES, which is registered
-    monkeypatch.setattr(mg_envs, "TASK_MODULES", (*mg_envs.TASK_MODULES, walk_home_folder))
-    declarations.register_tasks(mg_envs.TASK_MODULES[-1:])
+    assert walk_home == "mg_envs.walk_home.task"
+    monkeypatch.setattr(mg_envs, "TASK_MODULES", (*mg_envs.TASK_MODULES, walk_home))
+    declarations.register_tasks(mg_envs.TASK_MODULES[-1:])  # what `import mg_envs` does with the new line
 
     assert gym.spec("mg/WalkHome-v0").max_episode_steps == 100
-    declarations.task_of("mg/WalkHome-v0").check()
+    declarations.task_of("mg/WalkHome-v0").check()  # the env's docstring sections, the policy imports
     main(["list"])
     assert "mg/WalkHome-v0" in capsys.readouterr().out.split()
     out = tmp_path / "walk.gif"

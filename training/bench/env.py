@@ -13,8 +13,12 @@ import time
 import gymnasium as gym
 from tqdm import tqdm
 
+from mg_envs.task import task_of
 from training.bench.peer_worker import timed_steps
 from training.registry import mg_env_ids  # imports mg_envs, which sets MUJOCO_GL before mujoco loads
+
+DEFAULT_STEPS = 2000  # env steps of an env with a time limit
+ONE_STEP_EPISODES = 3  # steps of an env whose every step is a whole episode
 
 # mujoco is imported in the functions, after mg_envs: imported first, it would pick GLFW
 # rendering on a headless host for the whole process (seen as `mg record` failing after this).
@@ -59,7 +63,6 @@ class _CountSteps(gym.Wrapper):
 def wrapper_rows(env_id: str, wrappers: list[str], steps: int, seed: int) -> list[dict]:
     """Agent and low-level steps per second of each of `wrappers` that `env_id`'s task declares
     and that runs without arguments."""
-    from mg_envs.task import task_of
     from mg_policies.wrappers import structured_wrapper
 
     rows = []
@@ -88,10 +91,19 @@ def wrapper_rows(env_id: str, wrappers: list[str], steps: int, seed: int) -> lis
     return rows
 
 
+def default_steps(env_id: str) -> int:
+    """Env steps to time `env_id` for: `DEFAULT_STEPS`, or `ONE_STEP_EPISODES` for an env whose
+    every step is a whole episode (its task declares no time limit: a grasp test, a pick)."""
+    task = task_of(env_id)
+    return ONE_STEP_EPISODES if task is not None and task.max_episode_steps is None else DEFAULT_STEPS
+
+
 def bench_envs(
-    steps: int = 2000, seed: int = 0, env_ids: list[str] | None = None, wrappers: list[str] | None = None
+    steps: int | None = None, seed: int = 0, env_ids: list[str] | None = None, wrappers: list[str] | None = None
 ) -> list[dict]:
-    """Rows per env (`wrapper` "none") and per wrapper of `wrappers` (default every one) it takes."""
+    """Rows per env (`wrapper` "none") and per wrapper of `wrappers` (default every one) it takes,
+    each env timed for `steps` env steps (default `default_steps`), each wrapper for a tenth as
+    many agent steps (at least one)."""
     import mujoco
 
     from mg_policies.wrappers import WRAPPER_NAMES
@@ -99,20 +111,22 @@ def bench_envs(
     wrappers = [name for name in (WRAPPER_NAMES if wrappers is None else wrappers) if name != "none"]
     rows = []
     for env_id in tqdm(env_ids or mg_env_ids(), desc="bench env", unit="env"):
+        env_steps = steps or default_steps(env_id)
         env = gym.make(env_id, disable_env_checker=True)
         substeps = getattr(env.unwrapped, "substeps", None)
         has_mujoco = isinstance(getattr(env.unwrapped, "model", None), mujoco.MjModel)
-        per_second = env_steps_per_second(env, steps, seed)
+        per_second = env_steps_per_second(env, env_steps, seed)
+        raw = raw_mj_steps_per_second(env, env_steps * substeps, seed) if has_mujoco else None
         rows.append(
             {
                 "env": env_id,
                 "wrapper": "none",
                 "agent_steps_per_s": per_second,
                 "env_steps_per_s": per_second,
-                "raw_mj_steps_per_s": raw_mj_steps_per_second(env, steps * substeps, seed) if has_mujoco else None,
+                "raw_mj_steps_per_s": raw,
                 "mj_steps_per_env_step": substeps,
             }
         )
         env.close()
-        rows += wrapper_rows(env_id, wrappers, max(1, steps // 10), seed)  # an agent step is ~10 env steps
+        rows += wrapper_rows(env_id, wrappers, max(1, env_steps // 10), seed)  # an agent step is ~10 env steps
     return rows

@@ -32,21 +32,23 @@ def cmd_bench_env(args: argparse.Namespace) -> None:
 
 
 def bench_env_against_peer(args: argparse.Namespace) -> None:
+    from training.bench.env import DEFAULT_STEPS
     from training.bench.peer import Peer, bench_against_peer, local_versions
     from training.registry import mg_env_ids
     from training.report import report, run_metadata
 
     python = args.peer_python or sys.executable
     rounds = args.rounds or 5
+    steps = args.steps or DEFAULT_STEPS
     with Peer(python, args.peer, args.seed) as peer:  # a bad Python or id is a usage error here
         meta = run_metadata(
             args.seed,
-            steps_per_round=args.steps,
+            steps_per_round=steps,
             rounds=rounds,
             versions=local_versions(),
             peer={"env": args.peer, "python": python, "versions": peer.versions},
         )
-        rows, envs = bench_against_peer(args.envs or mg_env_ids(), peer, args.steps, rounds, args.seed)
+        rows, envs = bench_against_peer(args.envs or mg_env_ids(), peer, steps, rounds, args.seed)
     report("bench env peer", rows, {**meta, "envs": envs}, args.json)
 
 
@@ -122,7 +124,11 @@ def add_bench_env(subparsers) -> None:
     """`mg bench env`."""
     env = subparsers.add_parser("env", help="env steps/s with random actions vs raw mj_step/s of the same model")
     env.add_argument(
-        "--steps", type=positive_int, default=2000, help="env steps per env, per round with --peer (default 2000)"
+        "--steps",
+        type=positive_int,
+        default=None,
+        help="env steps per env (default 2000, and 3 for the envs whose every step is a whole episode), "
+        "per round with --peer (default 2000)",
     )
     env.add_argument("--seed", type=seed_int, default=0)
     env.add_argument("--envs", nargs="*", default=None, help="ids to bench (default: every mg/ id)")

@@ -48,7 +48,10 @@ def test_the_pouring_pose_translates_with_the_pot():
     np.testing.assert_array_equal(difference[:3, :3], 0.0)
 
 
-@pytest.mark.parametrize(("start", "low", "high"), [("close", 0.10, 0.25), ("far", 0.45, 0.90), ("random", 0.0, 3.0)])
+@pytest.mark.parametrize(
+    ("start", "low", "high"),
+    [("close", 0.10, 0.25), ("far", 0.45, 0.90), pytest.param("random", 0.0, 3.0, marks=pytest.mark.slow)],
+)
 def test_starts_hold_an_upright_cup_of_four_balls_at_their_distance(start, low, high):
     env = make(start=start)
     for seed in range(8):

@@ -2,6 +2,7 @@
 
 import gymnasium as gym
 import numpy as np
+import pytest
 
 import mg_envs  # noqa: F401
 from mg_envs.grasp_mug.env import reference_pose
@@ -23,6 +24,7 @@ def test_outside_the_mug_tells_a_gripper_clear_of_the_mug_from_one_through_its_w
     assert not checker.in_collision(clear) and checker.in_collision(through_wall)  # MuJoCo agrees
 
 
+@pytest.mark.slow  # end to end, several seconds: .ci/run's second pass
 def test_the_policy_acts_with_a_grasp_outside_the_mug_that_holds_mostly(one_torch_thread):
     env = gym.make("mg/GraspMug-v0")
     policy = dif_grasp_policy(env, seed=0, candidates=16)

@@ -89,6 +89,7 @@ def spiral_demonstrations(steps: int = 120, dt: float = 0.05):
     return torch.as_tensor(positions), torch.as_tensor(positions @ A.T)
 
 
+@pytest.mark.slow  # end to end, several seconds: .ci/run's second pass
 @pytest.mark.parametrize("training", ["velocity", "density"])
 def test_training_learns_a_spiral(training):
     positions, velocities = spiral_demonstrations()

@@ -3,6 +3,7 @@ goal within the joint limits, clear of what the straight line hits."""
 
 import gymnasium as gym
 import numpy as np
+import pytest
 import torch
 
 import mg_envs  # noqa: F401
@@ -31,6 +32,7 @@ def test_inverse_kinematics_keeps_the_reachable_grasps_only():
         np.testing.assert_allclose(tcp[:3, 3], (wanted @ [0, 0, TCP_OFFSET, 1])[:3], atol=2e-3)
 
 
+@pytest.mark.slow  # end to end, several seconds: .ci/run's second pass
 def test_chomp_ends_at_its_goal_inside_the_limits_and_lowers_the_cost():
     env = gym.make("mg/PickClutter-v0", level="medium").unwrapped
     env.reset(seed=1)

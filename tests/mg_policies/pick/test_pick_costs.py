@@ -77,6 +77,7 @@ def test_each_cost_rises_where_it_should(scene):
     assert costs.costs(resting, 1e-3)["collision"] > 0
 
 
+@pytest.mark.slow  # end to end, several seconds: .ci/run's second pass
 def test_a_planned_pick_respects_the_limits_keeps_clear_and_lifts_the_mug(one_torch_thread):
     """The must-show of the issue on one easy layout: the plan within the joint limits, no
     contact with obstacles or the table in MuJoCo, the mug lifted ≥ 10 cm."""

@@ -34,9 +34,12 @@ FENCE = re.compile(r"^```([^\n]*)\n(.*?)^```[ \t]*$", re.S | re.M)
 SHELLS = ("bash", "sh", "console")
 ASSIGNMENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*=\S*$")
 
-# pages whose examples take minutes (demonstrations generated, then a full fit): `pytest -m slow`
-SLOW_PAGES = {"envs/se2_peg.md", "envs/se3_pour.md", "guides/demonstrations.md", "guides/training.md",
-              "policies/pick.md"}
+# pages whose examples take minutes (demonstrations generated, then a full fit) or several seconds
+# (a fit, a pick, a puck episode): `pytest -m slow`
+SLOW_PAGES = {
+    "envs/se2_peg.md", "envs/se3_pour.md", "guides/demonstrations.md", "guides/training.md", "policies/pick.md",
+    "policies/iflow.md", "policies/grasp.md", "envs/puck_hit.md", "guides/adding-an-experiment.md",
+}  # fmt: skip
 
 # page -> {text that picks the block: what it prints, as words}; a trailing "..." matches a prefix
 PRINTS = {

@@ -345,6 +345,7 @@ def test_bench_iflow_rows_per_chart_model_and_batch(tmp_path):
         assert row["queries_per_s"] == pytest.approx(row["batch"] / (row["median_us"] * 1e-6))
 
 
+@pytest.mark.slow  # end to end, several seconds: .ci/run's second pass
 def test_bench_grasp_sampling_rows(tmp_path):
     main(["bench", "grasp-sampling", "--grasps", "4,8", "--rounds", "1", "--json", str(tmp_path / "grasp.json")])
     document = json.loads((tmp_path / "grasp.json").read_text())
@@ -361,6 +362,7 @@ def test_bench_grasp_sampling_rejects_an_unknown_dtype(capsys):
     assert "mg: error: unknown dtypes ['float16']" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # end to end, several seconds: .ci/run's second pass
 def test_eval_pick_rows_and_figure(tmp_path, one_torch_thread):
     out = tmp_path / "pick.json"
     args = ["--methods", "joint-dif,decoupled", "--particles", "5", "--decoupled-particles", "3", "--levels", "easy"]

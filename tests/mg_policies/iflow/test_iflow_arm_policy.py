@@ -105,6 +105,7 @@ def test_an_se3_latent_field_brings_the_cup_to_the_pouring_pose_and_follows_a_mo
     np.testing.assert_allclose(inner.tip_pose(), inner.goal_pose, atol=2e-3)
 
 
+@pytest.mark.slow  # end to end, several seconds: .ci/run's second pass
 def test_an_euler_angle_field_reaches_the_pouring_pose_by_position_control():
     from mg_envs.lie.euler import matrix_to_rpy
 

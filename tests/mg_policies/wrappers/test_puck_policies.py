@@ -73,6 +73,7 @@ def test_the_clearance_points_and_their_jacobians_agree_with_finite_differences(
     np.testing.assert_allclose((later.position - state.position) / eps, state.velocity, atol=1e-5)
 
 
+@pytest.mark.slow  # end to end, several seconds: .ci/run's second pass
 def test_cep_keeps_the_mallet_off_the_tables_side_and_top_wherever_the_agent_drives_it():
     """Bounding only the height over the table's footprint let the mallet dive beside the table
     and strike its side (57 contact steps for these actions)."""

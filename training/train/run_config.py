@@ -18,8 +18,7 @@ import gymnasium as gym
 from mg_envs.errors import UsageError
 from mg_envs.task import ALGORITHMS, task_of
 
-SB3_ALGOS = ("ppo", "sac", "td3", "ddpg")
-ALGOS = ALGORITHMS  # the SB3 algorithms and torchrl-ppo
+ALGOS = ALGORITHMS  # what --algo takes: the SB3 algorithms (ppo, sac, td3, ddpg) and torchrl-ppo
 TORCHRL_DEFAULTS = {  # SB3's PPO defaults, 128-128 networks
     "learning_rate": 3e-4,
     "n_steps": 2048,

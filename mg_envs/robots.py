@@ -36,6 +36,8 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
+from mg_envs.small_vectors import cross_columns
+
 # The MJCF/JSON files: the package mg_envs.assets, i.e. the checkout's assets/ in an editable install
 # and site-packages/mg_envs/assets in a wheel install (pyproject.toml maps it; see assets/__init__.py).
 ASSETS = Path(importlib.resources.files("mg_envs.assets"))
@@ -199,14 +201,22 @@ class Robot:
         """6 x nv Jacobian of `frame` (default: the end effector), rows (linear; angular). With
         `point` (its coordinates in the frame, e.g. a tool's tip) the linear rows are that point's
         velocity instead of the frame origin's: J_v − [r]× J_ω, r the point's offset in world axes."""
+        return self.frame_pose_and_jacobian(q, frame, point)[1]
+
+    def frame_pose_and_jacobian(
+        self, q: np.ndarray, frame: str | None = None, point: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(`fk(q, frame)`, `frame_jacobian(q, frame, point)`) from one pinocchio pass (its
+        Jacobian call places the frame too, bitwise as `fk` does)."""
         frame_id = self._ee_frame_id if frame is None else self.frame_id(frame)
         jacobian = pin.computeFrameJacobian(
             self.pin_model, self.pin_data, np.asarray(q, dtype=float), frame_id, pin.LOCAL_WORLD_ALIGNED
         )
+        pose = self.pin_data.oMf[frame_id].homogeneous
         if point is not None:
-            lever = self.fk(q, frame)[:3, :3] @ np.asarray(point, dtype=float)
-            jacobian[:3] -= np.cross(lever, jacobian[3:], axis=0)  # column by column
-        return jacobian
+            lever = pose[:3, :3] @ np.asarray(point, dtype=float)
+            jacobian[:3] -= cross_columns(lever, jacobian[3:])
+        return pose, jacobian
 
     def inverse_kinematics(
         self, target: np.ndarray, q_init: np.ndarray, position_only: bool = False, iterations: int = 200
@@ -220,8 +230,9 @@ class Robot:
         error = np.inf
         for _ in range(iterations):
             current = pin.SE3(self.fk(q))
-            error_vec = np.concatenate([target_se3.translation - current.translation,
-                                        pin.log3(target_se3.rotation @ current.rotation.T)])[rows]
+            error_vec = np.concatenate(
+                [target_se3.translation - current.translation, pin.log3(target_se3.rotation @ current.rotation.T)]
+            )[rows]
             error = float(np.linalg.norm(error_vec))
             if error < 1e-6:
                 break

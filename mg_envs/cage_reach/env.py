@@ -144,8 +144,6 @@ class CageReachEnv(ArmEnv, GoalEnv):
         self._target_quat = matrix_to_quaternion(self.scene.target_rotation)
         self._desired_goal = self._goal_vector(self.scene.target_position, self._target_quat)
         self._collided = False
-        self._flange_state: FlangeState | None = None
-        self._flange_key = b""
         self.observation_space = self._observation_space()
 
     def _observation_space(self) -> gym.spaces.Dict:
@@ -193,22 +191,21 @@ class CageReachEnv(ArmEnv, GoalEnv):
     # --- observation, reward, outcome ------------------------------------------------------
     def _flange(self) -> FlangeState:
         """The flange pose and its error to the target at the arm's configuration now,
-        computed once per configuration (observation, reward and outcome all read it)."""
-        key = self.data.qpos[self._qpos_index].tobytes()  # cheaper than comparing arrays, three times a step
-        if key != self._flange_key:
-            q = self.q
-            pose = self.robot.fk(q)
-            position, rotation = pose[:3, 3], pose[:3, :3]
-            quat = np.clip(matrix_to_quaternion(rotation), -1.0, 1.0) if self.goal == "pose" else None
-            achieved = self._goal_vector(position, quat)
-            error = (achieved[:3] - self._desired_goal[:3]).tolist()
-            # the norm as np.linalg.norm(axis=-1) sums it (bitwise the same), without its overhead
-            distance = math.sqrt(error[0] * error[0] + error[1] * error[1] + error[2] * error[2])
-            angle = 0.0 if self.goal == "position" else float(quaternion_angle(quat, self._desired_goal[3:]))
-            axes = np.minimum(np.maximum(rotation[:, :2].T.reshape(6), -1.0), 1.0)  # unit vectors, to rounding
-            self._flange_state = FlangeState(q, position, axes, achieved, distance, angle)
-            self._flange_key = key
-        return self._flange_state
+        computed once per state (observation, reward and outcome all read it)."""
+        return self._once_per_state("flange", self._flange_now)
+
+    def _flange_now(self) -> FlangeState:
+        q = self.q
+        pose = self.robot.fk(q)
+        position, rotation = pose[:3, 3], pose[:3, :3]
+        quat = np.clip(matrix_to_quaternion(rotation), -1.0, 1.0) if self.goal == "pose" else None
+        achieved = self._goal_vector(position, quat)
+        error = (achieved[:3] - self._desired_goal[:3]).tolist()
+        # the norm as np.linalg.norm(axis=-1) sums it (bitwise the same), without its overhead
+        distance = math.sqrt(error[0] * error[0] + error[1] * error[1] + error[2] * error[2])
+        angle = 0.0 if self.goal == "position" else float(quaternion_angle(quat, self._desired_goal[3:]))
+        axes = np.minimum(np.maximum(rotation[:, :2].T.reshape(6), -1.0), 1.0)  # unit vectors, to rounding
+        return FlangeState(q, position, axes, achieved, distance, angle)
 
     def _get_obs(self) -> dict[str, np.ndarray]:
         flange = self._flange()

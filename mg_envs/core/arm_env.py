@@ -42,13 +42,14 @@ give their observation spaces.
 
 from __future__ import annotations
 
-import math
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 
+from mg_envs.core import kernels
 from mg_envs.core.rendering import SceneRenderer, check_image_size, check_render_mode
 from mg_envs.core.validation import require_finite, validated_action
 from mg_envs.robots import Robot
@@ -139,13 +140,15 @@ class ArmEnv(gym.Env):
         self._runaway_speed = DIVERGENCE_VELOCITY_FACTOR * robot.velocity_limits
         self._q_low, self._q_high = robot.q_lower - JOINT_LIMIT_MARGIN, robot.q_upper + JOINT_LIMIT_MARGIN
         self._arm_velocity_limits = robot.velocity_limits[: self.n_arm]
-        # rows: the upper, then the lower limit, and the sign of the way towards each
-        self._arm_limits = np.stack([robot.q_upper[: self.n_arm], robot.q_lower[: self.n_arm]])
-        self._limit_signs = np.array([[1.0], [-1.0]])
+        self._arm_upper, self._arm_lower = robot.q_upper[: self.n_arm].copy(), robot.q_lower[: self.n_arm].copy()
         self._braking = 2.0 * self.max_joint_acceleration
+        self._velocity_control = control == "velocity"
+        self._arm_acceleration = np.zeros(self.n_arm)
         self._acc_command = np.zeros(model.nv)
         self._torque = np.zeros(model.nv)
         self._qpos_before, self._qvel_before = np.zeros(model.nq), np.zeros(model.nv)
+        self._per_state: dict[str, Any] = {}  # see _once_per_state
+        self._per_state_key = b""
         self._view_data()
         self._no_contacts = np.zeros((0, 2), dtype=int)
         self._step_contacts = self._no_contacts
@@ -238,6 +241,22 @@ class ArmEnv(gym.Env):
         mujoco.mj_forward(self.model, self.data)
         self._step_contacts = self._touching_now()
 
+    def _once_per_state(self, name: str, compute: Callable[[], Any]) -> Any:
+        """`compute()`, computed once per simulator state (positions, velocities, mocap bodies)
+        and kept under `name` until the state changes: a step's observation, reward and outcome
+        often read the same kinematics. The state is compared by value, so a state written
+        straight into `data` is seen too."""
+        data = self.data
+        key = data.qpos.tobytes() + data.qvel.tobytes() + data.mocap_pos.tobytes()
+        if key != self._per_state_key:
+            self._per_state.clear()
+            self._per_state_key = key
+        try:
+            return self._per_state[name]
+        except KeyError:
+            value = self._per_state[name] = compute()
+            return value
+
     def set_robot_state(self, q: np.ndarray, qdot: np.ndarray | None = None) -> None:
         """Set the robot's joints (and velocities, default zero), leaving the rest of the scene."""
         require_finite(q=q, qdot=0.0 if qdot is None else qdot)
@@ -300,16 +319,20 @@ class ArmEnv(gym.Env):
     def _commanded_acceleration(self, action: np.ndarray) -> np.ndarray:
         """Arm joint accelerations a* for a normalised arm action: the next velocity within the
         velocity limits and within sqrt(2 a d) towards each joint limit, d the distance left to it."""
-        vmax = self._arm_velocity_limits
-        q, qdot = self.data.qpos[self._arm_qpos_index], self.data.qvel[self._arm_dof_index]
-        if self.control == "acceleration":
-            acc = action * self.max_joint_acceleration
-        else:
-            acc = (action * vmax - qdot) / self.control_dt
-        room = np.maximum(self._limit_signs * (self._arm_limits - q), 0.0)  # distance left to each limit
-        speed = np.minimum(vmax, np.sqrt(self._braking * room))  # the most speed towards it
-        bounds = (self._limit_signs * speed - qdot) / self.control_dt  # rows: upper, lower
-        return np.minimum(np.maximum(acc, bounds[1]), bounds[0])
+        kernels.commanded_acceleration(
+            action,
+            self._velocity_control,
+            self.max_joint_acceleration,
+            self._arm_velocity_limits,
+            self.control_dt,
+            self.data.qpos[self._arm_qpos_index],
+            self.data.qvel[self._arm_dof_index],
+            self._arm_upper,
+            self._arm_lower,
+            self._braking,
+            self._arm_acceleration,
+        )
+        return self._arm_acceleration
 
     def _command_tool(self, action: float) -> None:
         """The gripper's servo target, towards -1 its lowest ctrl (closed), +1 its highest (open),
@@ -363,11 +386,10 @@ class ArmEnv(gym.Env):
         data, counts = self.data, self._warning_counts
         if counts[BAD_QPOS] or counts[BAD_QVEL] or counts[BAD_QACC]:
             return True  # MuJoCo found a bad qpos, qvel or qacc and reset the simulation itself
-        if not math.isfinite(data.qpos @ data.qpos + data.qvel @ data.qvel):
-            return True  # a NaN or inf (or a number beyond 1e150) in the state
-        q = data.qpos[self._qpos_index]
-        runaway = (np.abs(data.qvel[self._dof_index]) > self._runaway_speed).any()
-        return bool(runaway or ((q < self._q_low) | (q > self._q_high)).any())
+        # a NaN or inf (or a number beyond 1e150) in the state, a runaway joint, one past its range
+        return kernels.state_out_of_bounds(
+            data.qpos, data.qvel, self.qpos_ids, self.dof_ids, self._q_low, self._q_high, self._runaway_speed
+        )
 
     def _view_data(self) -> None:
         """Live views of the MuJoCo data arrays the step reads and writes (a view costs less to

@@ -12,6 +12,7 @@ from mg_envs.core.arm_env import ArmEnv
 from mg_envs.core.goal_env import GoalEnv
 from mg_envs.puck_hit import scene
 from mg_envs.robots import load_robot
+from mg_envs.small_vectors import norm3
 
 REWARDS = ("r1", "r2", "r3")
 TABLE_PENALTY = -100.0  # r_T of r2 and r3
@@ -22,6 +23,7 @@ AT_REST = 0.02  # m/s: the puck's speed below which it counts as at rest
 EE_BOUNDS = (np.array([-1.6, -1.6, -0.5]), np.array([1.6, 1.6, 2.0]))  # beyond the mallet's reach
 PUCK_BOUNDS = (np.array([-3.0, -3.0, 0.0]), np.array([3.0, 3.0, 2.0]))  # the puck's position is clipped to it
 SPEED_BOUND = 10.0  # m/s: the puck's and the tip's velocities are clipped to it
+_ZEROS3 = np.zeros(3)
 
 
 def _table_contacts(info, shape: tuple[int, ...]) -> np.ndarray:
@@ -160,6 +162,15 @@ class PuckHitEnv(ArmEnv, GoalEnv):
         """The mallet tip's linear velocity (world axes)."""
         return self.robot.frame_jacobian(self.q, point=self.tip_offset[:3, 3])[:3] @ self.qdot
 
+    def _tip_now(self) -> tuple[np.ndarray, np.ndarray]:
+        """(`tip_pose()[:3, 3]`, `tip_velocity()`), computed once per state (the observation,
+        reward and outcome of a step all read them) from one pinocchio pass, bitwise the same."""
+        return self._once_per_state("tip", self._tip_kinematics)
+
+    def _tip_kinematics(self) -> tuple[np.ndarray, np.ndarray]:
+        flange, jacobian = self.robot.frame_pose_and_jacobian(self.q, point=self.tip_offset[:3, 3])
+        return (flange @ self.tip_offset)[:3, 3], jacobian[:3] @ self.qdot
+
     def puck_position(self) -> np.ndarray:
         return self.data.qpos[self._puck_qpos][:3].copy()
 
@@ -182,19 +193,19 @@ class PuckHitEnv(ArmEnv, GoalEnv):
 
     def _goals(self, tip: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(the puck's position clipped into its bounds, achieved goal, desired goal) for the tip at `tip`."""
-        puck = np.clip(self.puck_position(), *PUCK_BOUNDS)
-        return puck, np.concatenate([puck, tip - puck]), np.concatenate([self.target_position(), np.zeros(3)])
+        puck = np.minimum(np.maximum(self.puck_position(), PUCK_BOUNDS[0]), PUCK_BOUNDS[1])  # np.clip, cheaper
+        return puck, np.concatenate([puck, tip - puck]), np.concatenate([self.target_position(), _ZEROS3])
 
     def _get_obs(self) -> dict[str, np.ndarray]:
-        tip = self.tip_pose()[:3, 3]
+        tip, tip_velocity = self._tip_now()
         puck, achieved, desired = self._goals(tip)
         observation = np.concatenate(
             [
                 tip,
                 puck,
                 tip - puck,
-                np.clip(self.puck_velocity(), -SPEED_BOUND, SPEED_BOUND),
-                np.clip(self.tip_velocity(), -SPEED_BOUND, SPEED_BOUND),
+                np.minimum(np.maximum(self.puck_velocity(), -SPEED_BOUND), SPEED_BOUND),
+                np.minimum(np.maximum(tip_velocity, -SPEED_BOUND), SPEED_BOUND),
                 self.target_position(),
             ]
         )
@@ -219,13 +230,10 @@ class PuckHitEnv(ArmEnv, GoalEnv):
 
     def _distances(self, tip: np.ndarray) -> dict[str, float]:
         puck = self.puck_position()
-        return {
-            "tip_puck_distance": float(np.linalg.norm(tip - puck)),
-            "puck_target_distance": float(np.linalg.norm(puck - self.target_position())),
-        }
+        return {"tip_puck_distance": norm3(tip - puck), "puck_target_distance": norm3(puck - self.target_position())}
 
     def _get_reward(self, action: np.ndarray) -> tuple[float, dict[str, float]]:
-        tip = self.tip_pose()[:3, 3]  # once: the observation's velocities are not needed here
+        tip, _ = self._tip_now()
         _, achieved, desired = self._goals(tip)
         info = {"table_contact": self.robot_touches(self._table_mask)}
         return float(self.compute_reward(achieved, desired, info)), self._distances(tip)
@@ -234,7 +242,7 @@ class PuckHitEnv(ArmEnv, GoalEnv):
         touching = self.robot_touches(self._table_mask)
         self._table_contacts += int(touching)
         offset = self.puck_position() - self.target_position()
-        at_rest = np.linalg.norm(self.puck_velocity()) < AT_REST
+        at_rest = norm3(self.puck_velocity()) < AT_REST
         success = bool(at_rest and np.hypot(offset[0], offset[1]) < scene.TARGET_RADIUS)
         return {
             "success": success,
@@ -247,4 +255,4 @@ class PuckHitEnv(ArmEnv, GoalEnv):
         return self.compute_terminated(None, None, info)
 
     def _reset_info(self) -> dict[str, Any]:
-        return {**self._distances(self.tip_pose()[:3, 3]), **self.evaluate(), "diverged": False}
+        return {**self._distances(self._tip_now()[0]), **self.evaluate(), "diverged": False}

@@ -10,6 +10,7 @@ import numpy as np
 from mg_envs.core.arm_goal_env import ArmGoalEnv
 from mg_envs.robots import load_robot
 from mg_envs.se3_pour import events, poses, scene
+from mg_envs.se3_pour.scene import CUP_HEIGHT, CUP_RADIUS, POT_HEIGHT, POT_RADIUS
 
 TIP_SPEED_LIMITS = (0.5, 1.5)  # m/s and rad/s for a field's twist of the cup (ArmFieldPolicy)
 POSITION_TOLERANCE = 0.02  # m
@@ -130,6 +131,7 @@ class SE3PourEnv(ArmGoalEnv):
         self._ball_geoms = self.geom_mask([model.geom(f"ball_{i}").id for i in range(scene.BALLS)])
         self._pulse_bodies = {name: model.body(name).id for name in events.PULSE_LINKS}
         self._pot_mocap = model.body("pot").mocapid[0]
+        self._ball_bodies = np.array([model.body(f"ball_{i}").id for i in range(scene.BALLS)])
         self._pulses: events.ForcePulses | None = None
         self._pot_motion: events.PotMotion | None = None
         self._collided = False
@@ -181,19 +183,27 @@ class SE3PourEnv(ArmGoalEnv):
         return super().do_simulation(action)
 
     # --- observations and outcomes ---------------------------------------------------------
+    # the goals and the balls are computed once per state: a step's observation, reward and
+    # outcome all read them (`ArmEnv._once_per_state`)
     def _achieved_goal(self) -> np.ndarray:
-        return pose_goal_vector(self.tip_pose())
+        return self._once_per_state("achieved_goal", lambda: pose_goal_vector(self.tip_pose()))
 
-    def _ball_positions(self) -> np.ndarray:
-        return np.clip(scene.ball_positions(self.model, self.data), *BALL_BOUNDS).ravel()
+    def _desired_goal_now(self) -> np.ndarray:
+        return self._once_per_state("desired_goal", lambda: pose_goal_vector(self.goal_pose))
+
+    def _balls_now(self) -> np.ndarray:
+        """The balls' centres (BALLS, 3), as `scene.ball_positions`."""
+        return self._once_per_state("balls", lambda: self.data.xpos[self._ball_bodies])
+
+    def _errors(self) -> tuple[float, float]:
+        return self._once_per_state("errors", super()._errors)
 
     def _get_obs(self) -> dict[str, np.ndarray]:
         achieved = self._achieved_goal()
-        observation = np.concatenate([self.q, self.qdot, achieved, self.pot_position(), self._ball_positions()])
-        return {"observation": observation, "achieved_goal": achieved, "desired_goal": self._desired_goal_now()}
-
-    def _desired_goal_now(self) -> np.ndarray:
-        return pose_goal_vector(self.goal_pose)
+        balls = np.minimum(np.maximum(self._balls_now(), BALL_BOUNDS[0]), BALL_BOUNDS[1]).ravel()  # np.clip, cheaper
+        observation = np.concatenate([self.q, self.qdot, achieved, self.pot_position(), balls])
+        desired = self._desired_goal_now()
+        return {"observation": observation, "achieved_goal": achieved.copy(), "desired_goal": desired.copy()}
 
     def _robot_collides(self) -> bool:
         """Whether a robot geom touched anything but a ball during the last step."""
@@ -207,10 +217,11 @@ class SE3PourEnv(ArmGoalEnv):
         distance, angle = self._errors()
         self._collided = self._collided or self._robot_collides()
         success = bool(distance < POSITION_TOLERANCE and angle < ANGLE_TOLERANCE)
+        balls = self._balls_now()
         return {
             "success": success,
             "is_success": success,
             "collision": self._collided,
-            "balls_in_pot": scene.balls_in_pot(self.model, self.data),
-            "balls_in_cup": scene.balls_in_cup(self.model, self.data),
+            "balls_in_pot": scene.count_inside(balls, scene.pot_frame(self.pot_position()), POT_RADIUS, POT_HEIGHT),
+            "balls_in_cup": scene.count_inside(balls, scene.cup_pose(self.model, self.data), CUP_RADIUS, CUP_HEIGHT),
         }

@@ -152,14 +152,16 @@ def ball_positions(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     return np.array([data.xpos[model.body(f"ball_{i}").id] for i in range(BALLS)])
 
 
-def _inside(points: np.ndarray, frame: np.ndarray, radius: float, height: float) -> int:
+def count_inside(points: np.ndarray, frame: np.ndarray, radius: float, height: float) -> int:
+    """How many of `points` (k, 3) lie inside a container of `radius` and wall `height` whose
+    base frame is `frame` (4x4, z up its axis)."""
     local = (points - frame[:3, 3]) @ frame[:3, :3]
     radial = np.linalg.norm(local[:, :2], axis=1)
     return int(np.sum((radial < radius) & (local[:, 2] > 0) & (local[:, 2] < WALL + height)))
 
 
 def balls_in_cup(model: mujoco.MjModel, data: mujoco.MjData) -> int:
-    return _inside(ball_positions(model, data), cup_pose(model, data), CUP_RADIUS, CUP_HEIGHT)
+    return count_inside(ball_positions(model, data), cup_pose(model, data), CUP_RADIUS, CUP_HEIGHT)
 
 
 def pot_position(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
@@ -167,10 +169,15 @@ def pot_position(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     return data.mocap_pos[model.body("pot").mocapid[0]].copy()
 
 
-def balls_in_pot(model: mujoco.MjModel, data: mujoco.MjData) -> int:
+def pot_frame(position: np.ndarray) -> np.ndarray:
+    """The pot's base frame (4x4, upright) for its bottom centre at `position`."""
     frame = np.eye(4)
-    frame[:3, 3] = pot_position(model, data)
-    return _inside(ball_positions(model, data), frame, POT_RADIUS, POT_HEIGHT)
+    frame[:3, 3] = position
+    return frame
+
+
+def balls_in_pot(model: mujoco.MjModel, data: mujoco.MjData) -> int:
+    return count_inside(ball_positions(model, data), pot_frame(pot_position(model, data)), POT_RADIUS, POT_HEIGHT)
 
 
 def place_balls_in_cup(model: mujoco.MjModel, data: mujoco.MjData) -> None:

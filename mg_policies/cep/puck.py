@@ -33,7 +33,8 @@ from mg_envs.puck_hit import scene
 from mg_envs.robots import Robot
 from mg_policies.arm.experts import BoundLeaf, QuadraticLeaf
 from mg_policies.arm.reach import acceleration_box
-from mg_policies.cep import leaves
+from mg_policies.cep import compiled, leaves
+from mg_policies.cep.compiled import CompiledStep
 from mg_policies.cep.composition import ComposedEnergy
 from mg_policies.common.sampling import OptimiserConfig, optimise
 
@@ -41,6 +42,7 @@ from mg_policies.common.sampling import OptimiserConfig, optimise
 # must clear the table: 2 cm apart, so that with the margin they cover the capsule between them
 # (with only the middle and the tip, the mallet's side between them struck the table's edge)
 MALLET_POINTS = tuple(np.linspace(0.25, 1.0, 7))
+MALLET_FRACTIONS = np.array(MALLET_POINTS)
 
 
 @dataclass(frozen=True)
@@ -148,6 +150,8 @@ class PuckCEPController:
         max_acceleration: rad/s² bound of each joint acceleration; control_dt: the env's step.
         energies, optimiser: `PuckEnergies`, `OptimiserConfig` (defaults if None).
         seed: seed of the optimiser's torch.Generator.
+        reference: run a step in numpy (`leaves`), the reference of the compiled step
+            (`mg_policies.cep.compiled.puck_step`, the default) that draws the same particles.
     """
 
     def __init__(
@@ -159,12 +163,14 @@ class PuckCEPController:
         energies: PuckEnergies | None = None,
         optimiser: OptimiserConfig | None = None,
         seed: int = 0,
+        reference: bool = False,
     ):
         self.robot, self.tip_offset = robot, np.asarray(tip_offset, dtype=float)
         self.max_acceleration = np.broadcast_to(np.asarray(max_acceleration, dtype=float), (robot.nv,)).copy()
         self.control_dt = float(control_dt)
         self.energies, self.optimiser = energies or PuckEnergies(), optimiser or OptimiserConfig()
         self.generator = torch.Generator().manual_seed(seed)
+        self._compiled = None if reference else CompiledPuckStep(self)
 
     def leaves(
         self, q: np.ndarray, qdot: np.ndarray, puck: np.ndarray, psi: np.ndarray
@@ -189,10 +195,35 @@ class PuckCEPController:
     def joint_acceleration(self, q: np.ndarray, qdot: np.ndarray, puck: np.ndarray, psi: np.ndarray) -> np.ndarray:
         """The CEP action (rad/s²) at (q, q̇), the puck at `puck`, for the desired tip velocity ψ."""
         q, qdot = np.asarray(q, dtype=float), np.asarray(qdot, dtype=float)
+        if self._compiled is not None:
+            return self._compiled(q, qdot, puck, psi)
         energy = ComposedEnergy(*self.leaves(q, qdot, puck, psi), device=None)
         box = acceleration_box(self.robot, self.max_acceleration, qdot, self.control_dt)
         best, _ = optimise(energy.score, *box, self.optimiser, self.generator)
         return best
+
+
+class CompiledPuckStep:
+    """A `PuckCEPController`'s step by `compiled.puck_step`, with the controller's energies and
+    optimiser as they are at each call."""
+
+    def __init__(self, controller: PuckCEPController):
+        self.controller = controller
+        self.step = CompiledStep(controller.robot)
+
+    def __call__(self, q: np.ndarray, qdot: np.ndarray, puck: np.ndarray, psi: np.ndarray) -> np.ndarray:
+        c, e = self.controller, self.controller.energies
+        noise, config = self.step.optimiser_inputs(c.optimiser, c.generator)
+        compiled.puck_step(
+            q, qdot, noise, config, *self.step.chain_arrays, c.robot.spheres.radii, c.tip_offset, MALLET_FRACTIONS,
+            scene.MALLET_RADIUS, TABLE_BOX_CENTER, TABLE_BOX_HALF, scene.TABLE_TOP,
+            attractor_point(puck, e.attractor_height), np.asarray(psi, dtype=float),
+            np.array([e.horizon, e.tracking_metric, e.attractor_metric, e.attractor_alpha, e.velocity_metric,
+                      e.table_margin]),
+            c.max_acceleration, c.robot.velocity_limits, c.control_dt, c.robot.q_lower, c.robot.q_upper,
+            self.step.best,
+        )  # fmt: skip
+        return self.step.best.copy()
 
 
 class GuidingVelocityCEP:

@@ -17,7 +17,8 @@ import torch
 
 from mg_policies.arm.reach import ReachController, ReachPolicy, ReachProblem, reach_problem
 from mg_policies.arm.task_maps import arm_state, obstacle_pairs, orientation_error, pair_projection, sphere_reach
-from mg_policies.cep import leaves
+from mg_policies.cep import compiled, leaves
+from mg_policies.cep.compiled import CompiledStep
 from mg_policies.cep.composition import ComposedEnergy
 from mg_policies.common.sampling import OptimiserConfig, optimise
 
@@ -55,10 +56,13 @@ class CEPReachController(ReachController):
         problem: the task (`ReachProblem`).
         energies, optimiser: parameters (ReachEnergies, OptimiserConfig; defaults if None).
         device, dtype: where and in what precision the particles are scored (default dtype:
-            float64 on the CPU, float32 elsewhere). On the CPU in float64 they are scored in
-            numpy, which draws the same particles (from the same torch generator) and is
-            cheaper for a control step's few tens of particles; elsewhere in torch.
+            float64 on the CPU, float32 elsewhere). On the CPU in float64 a step runs compiled
+            (`mg_policies.cep.compiled`), or, with `reference=True`, in numpy, the reference
+            it is tested against; both draw the same particles (from the same torch
+            generator) and are far cheaper than torch for a control step's few tens of
+            particles. Elsewhere the particles are scored in torch.
         seed: seed of the optimiser's torch.Generator.
+        reference: run the numpy path instead of the compiled one (CPU, float64).
     """
 
     def __init__(
@@ -69,6 +73,7 @@ class CEPReachController(ReachController):
         device: str | torch.device = "cpu",
         dtype: torch.dtype | None = None,
         seed: int = 0,
+        reference: bool = False,
     ):
         super().__init__(problem)
         self.energies, self.optimiser = energies or ReachEnergies(), optimiser or OptimiserConfig()
@@ -77,6 +82,7 @@ class CEPReachController(ReachController):
         self.dtype = dtype or (torch.float64 if self.device.type == "cpu" else torch.float32)
         self.generator = torch.Generator(device=self.device).manual_seed(seed)
         self._in_numpy = self.device.type == "cpu" and self.dtype == torch.float64
+        self._compiled = CompiledReachStep(self) if self._in_numpy and not reference else None
 
     def leaves(self, q: np.ndarray, qdot: np.ndarray) -> tuple[list[leaves.QuadraticLeaf], list[leaves.BoundLeaf]]:
         """Every leaf's expert at (q, qdot) (Alg. 6, first loop), numpy on the CPU."""
@@ -123,6 +129,8 @@ class CEPReachController(ReachController):
     def joint_acceleration(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
         """The CEP action (rad/s^2) at configuration state (q, qdot)."""
         q, qdot = np.asarray(q, dtype=float), np.asarray(qdot, dtype=float)
+        if self._compiled is not None:
+            return self._compiled(q, qdot)
         device = None if self._in_numpy else self.device
         energy = ComposedEnergy(*self.leaves(q, qdot), device=device, dtype=self.dtype)
         box = np.stack(self.acceleration_box(qdot))
@@ -130,6 +138,29 @@ class CEPReachController(ReachController):
             box = torch.as_tensor(box, dtype=self.dtype).to(self.device)
         best, _ = optimise(energy.score, box[0], box[1], self.optimiser, self.generator)
         return best if self._in_numpy else best.cpu().double().numpy()
+
+
+class CompiledReachStep:
+    """A `CEPReachController`'s step by `compiled.reach_step`, with the controller's scene,
+    target, energies and optimiser as they are at each call."""
+
+    def __init__(self, controller: CEPReachController):
+        self.controller = controller
+        self.step = CompiledStep(controller.robot)
+
+    def __call__(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+        c, e = self.controller, self.controller.energies
+        noise, config = self.step.optimiser_inputs(c.optimiser, c.generator)
+        rotation = c.target_rotation
+        compiled.reach_step(
+            q, qdot, noise, config, *self.step.chain_arrays, c.robot.spheres.radii, c.obstacle_centers,
+            c.obstacle_radii, c.target_position, rotation is not None, np.eye(3) if rotation is None else rotation,
+            np.array([e.horizon, e.target_metric, e.target_alpha, e.orientation_metric, e.orientation_alpha,
+                      e.velocity_metric, e.obstacle_margin]),
+            c.max_acceleration, c.robot.velocity_limits, c.control_dt, c.robot.q_lower, c.robot.q_upper,
+            self.step.best,
+        )  # fmt: skip
+        return self.step.best.copy()
 
 
 def cep_policy(env: gym.Env, seed: int, device: str = "cpu", energies: dict | None = None, **optimiser) -> ReachPolicy:

@@ -36,7 +36,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from mg_envs.small_vectors import cross_columns
+from mg_envs import kernels
 
 # The MJCF/JSON files: the package mg_envs.assets, i.e. the checkout's assets/ in an editable install
 # and site-packages/mg_envs/assets in a wheel install (pyproject.toml maps it; see assets/__init__.py).
@@ -214,8 +214,7 @@ class Robot:
         )
         pose = self.pin_data.oMf[frame_id].homogeneous
         if point is not None:
-            lever = pose[:3, :3] @ np.asarray(point, dtype=float)
-            jacobian[:3] -= cross_columns(lever, jacobian[3:])
+            kernels.subtract_lever_cross(jacobian, pose[:3, :3] @ np.asarray(point, dtype=float))
         return pose, jacobian
 
     def inverse_kinematics(

@@ -13,9 +13,3 @@ def norm3(vector: np.ndarray) -> float:
     """`float(np.linalg.norm(vector))` of a 3-vector."""
     x, y, z = vector.tolist()
     return math.sqrt(x * x + y * y + z * z)
-
-
-def cross_columns(vector: np.ndarray, matrix: np.ndarray) -> np.ndarray:
-    """`np.cross(vector, matrix, axis=0)`: vector x each column of the 3 x n `matrix`."""
-    x, y, z = vector.tolist()
-    return np.array([y * matrix[2] - z * matrix[1], z * matrix[0] - x * matrix[2], x * matrix[1] - y * matrix[0]])

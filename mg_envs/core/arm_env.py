@@ -49,7 +49,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-from mg_envs.core import kernels
+from mg_envs import kernels
 from mg_envs.core.rendering import SceneRenderer, check_image_size, check_render_mode
 from mg_envs.core.validation import require_finite, validated_action
 from mg_envs.robots import Robot
@@ -131,7 +131,6 @@ class ArmEnv(gym.Env):
         # the same ids for the hot path: slices (views, no copies) where they are contiguous
         self._qpos_index, self._dof_index = _fast_index(self.qpos_ids), _fast_index(self.dof_ids)
         self._arm_qpos_index, self._arm_dof_index = _fast_index(self.arm_qpos_ids), _fast_index(self.arm_dof_ids)
-        self._motor_index = _fast_index(self.actuator_ids)
         self.tool_control = tool_control
         self._tool_servo = self._tool_servo_actuator() if tool_control else None
         self._tool_speed = float(robot.velocity_limits[self.n_arm]) if tool_control else 0.0
@@ -149,6 +148,8 @@ class ArmEnv(gym.Env):
         self._qpos_before, self._qvel_before = np.zeros(model.nq), np.zeros(model.nv)
         self._per_state: dict[str, Any] = {}  # see _once_per_state
         self._per_state_key = b""
+        self._per_contacts: dict[str, Any] = {}  # see _once_per_contacts
+        self._per_contacts_of: np.ndarray | None = None
         self._view_data()
         self._no_contacts = np.zeros((0, 2), dtype=int)
         self._step_contacts = self._no_contacts
@@ -275,12 +276,25 @@ class ArmEnv(gym.Env):
         if not self.data.ncon:
             return self._no_contacts
         contact = self.data.contact
-        return contact.geom[contact.dist <= 0.0]
+        return kernels.touching_pairs(contact.geom, contact.dist)
 
     def _touching_pairs(self) -> np.ndarray:
         """Geom pairs that touched at any physics substep of the last step (or since the last
         reset / set_state)."""
         return self._step_contacts
+
+    def _once_per_contacts(self, name: str, compute: Callable[[], Any]) -> Any:
+        """`compute()`, computed once per set of step contacts (`_touching_pairs`) and kept under
+        `name` until the next step, reset or `set_state` (a step's reward and outcome both ask
+        whether the robot touched something)."""
+        if self._step_contacts is not self._per_contacts_of:
+            self._per_contacts.clear()
+            self._per_contacts_of = self._step_contacts
+        try:
+            return self._per_contacts[name]
+        except KeyError:
+            value = self._per_contacts[name] = compute()
+            return value
 
     def contacts(self) -> list[tuple[str, str]]:
         """Names of the geom pairs that touched during the last step (penetrating or touching)."""
@@ -309,11 +323,7 @@ class ArmEnv(gym.Env):
 
     def robot_touches(self, geom_mask: np.ndarray) -> bool:
         """Whether any robot geom touched any of the masked geoms during the last step."""
-        pairs = self._touching_pairs()
-        if not len(pairs):
-            return False
-        robot, others = self._robot_geom_mask[pairs], geom_mask[pairs]
-        return bool(np.any(robot[:, 0] & others[:, 1] | robot[:, 1] & others[:, 0]))
+        return kernels.pairs_between(self._touching_pairs(), self._robot_geom_mask, geom_mask)
 
     # --- stepping --------------------------------------------------------------------------
     def _commanded_acceleration(self, action: np.ndarray) -> np.ndarray:
@@ -349,8 +359,9 @@ class ArmEnv(gym.Env):
         limits (`_arm_motors` checks that every arm motor has one)."""
         torque = self._torque
         mujoco.mj_mulM(self.model, self.data, torque, self._acc_command)
-        torque += self._qfrc_bias - self._qfrc_passive
-        self._ctrl[self._motor_index] = torque[self._arm_dof_index]
+        kernels.computed_torque(
+            torque, self._qfrc_bias, self._qfrc_passive, self.arm_dof_ids, self.actuator_ids, self._ctrl
+        )
 
     def do_simulation(self, action: np.ndarray) -> bool:
         """Run one control step; returns False (and restores the state) if it diverged."""

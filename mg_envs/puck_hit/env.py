@@ -191,14 +191,18 @@ class PuckHitEnv(ArmEnv, GoalEnv):
         target = [rng.uniform(*TARGET_REGION[0]), rng.uniform(*TARGET_REGION[1]), scene.TABLE_TOP]
         self.data.mocap_pos[self._target_mocap] = target
 
-    def _goals(self, tip: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(the puck's position clipped into its bounds, achieved goal, desired goal) for the tip at `tip`."""
+    def _goals(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(the puck's position clipped into its bounds, achieved goal, desired goal), once per state."""
+        return self._once_per_state("goals", self._goals_now)
+
+    def _goals_now(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        tip, _ = self._tip_now()
         puck = np.minimum(np.maximum(self.puck_position(), PUCK_BOUNDS[0]), PUCK_BOUNDS[1])  # np.clip, cheaper
         return puck, np.concatenate([puck, tip - puck]), np.concatenate([self.target_position(), _ZEROS3])
 
     def _get_obs(self) -> dict[str, np.ndarray]:
         tip, tip_velocity = self._tip_now()
-        puck, achieved, desired = self._goals(tip)
+        puck, achieved, desired = self._goals()
         observation = np.concatenate(
             [
                 tip,
@@ -209,7 +213,7 @@ class PuckHitEnv(ArmEnv, GoalEnv):
                 self.target_position(),
             ]
         )
-        return {"observation": observation, "achieved_goal": achieved, "desired_goal": desired}
+        return {"observation": observation, "achieved_goal": achieved.copy(), "desired_goal": desired.copy()}
 
     # --- rewards and outcomes --------------------------------------------------------------
     def compute_reward(self, achieved_goal, desired_goal, info):
@@ -232,14 +236,22 @@ class PuckHitEnv(ArmEnv, GoalEnv):
         puck = self.puck_position()
         return {"tip_puck_distance": norm3(tip - puck), "puck_target_distance": norm3(puck - self.target_position())}
 
+    def _table_contact(self) -> bool:
+        """Whether the robot touched the table during the last step (once per step)."""
+        return self._once_per_contacts("table", lambda: self.robot_touches(self._table_mask))
+
     def _get_reward(self, action: np.ndarray) -> tuple[float, dict[str, float]]:
-        tip, _ = self._tip_now()
-        _, achieved, desired = self._goals(tip)
-        info = {"table_contact": self.robot_touches(self._table_mask)}
-        return float(self.compute_reward(achieved, desired, info)), self._distances(tip)
+        """`compute_reward` of this step's goals, in floats (bitwise the same)."""
+        _, achieved, desired = self._goals()
+        reward = -norm3(achieved[:3] - desired[:3])
+        if self.reward != "r3":
+            reward = reward - norm3(achieved[3:] - desired[3:])
+        if self.reward != "r1":
+            reward = reward + TABLE_PENALTY * float(self._table_contact())
+        return reward, self._distances(self._tip_now()[0])
 
     def evaluate(self) -> dict[str, Any]:
-        touching = self.robot_touches(self._table_mask)
+        touching = self._table_contact()
         self._table_contacts += int(touching)
         offset = self.puck_position() - self.target_position()
         at_rest = norm3(self.puck_velocity()) < AT_REST

@@ -7,6 +7,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from mg_envs import kernels
 from mg_envs.core.arm_goal_env import ArmGoalEnv
 from mg_envs.robots import load_robot
 from mg_envs.se3_pour import events, poses, scene
@@ -128,7 +129,7 @@ class SE3PourEnv(ArmGoalEnv):
         self.goal_configuration = poses.goal_configuration()
         self.tip_offset = scene.cup_offset_from_flange()
         self.tip_speed_limits = TIP_SPEED_LIMITS
-        self._ball_geoms = self.geom_mask([model.geom(f"ball_{i}").id for i in range(scene.BALLS)])
+        self._not_ball = ~self.geom_mask([model.geom(f"ball_{i}").id for i in range(scene.BALLS)])
         self._pulse_bodies = {name: model.body(name).id for name in events.PULSE_LINKS}
         self._pot_mocap = model.body("pot").mocapid[0]
         self._ball_bodies = np.array([model.body(f"ball_{i}").id for i in range(scene.BALLS)])
@@ -207,11 +208,7 @@ class SE3PourEnv(ArmGoalEnv):
 
     def _robot_collides(self) -> bool:
         """Whether a robot geom touched anything but a ball during the last step."""
-        pairs = self._touching_pairs()
-        if not len(pairs):
-            return False
-        robot, balls = self._robot_geom_mask[pairs], self._ball_geoms[pairs]
-        return bool(np.any(robot.any(axis=1) & ~balls.any(axis=1)))
+        return kernels.pairs_between(self._touching_pairs(), self._robot_geom_mask, self._not_ball)
 
     def evaluate(self) -> dict[str, Any]:
         distance, angle = self._errors()

@@ -83,13 +83,24 @@ def pre_pour_pose(pot: np.ndarray = DEFAULT_POT) -> np.ndarray:
     return pose
 
 
+@functools.cache
+def _pour_orientation() -> tuple[np.ndarray, np.ndarray]:
+    """(the pouring pose's rotation, the horizontal direction its cup's mouth looks in): the
+    same for every pot, computed once (read-only)."""
+    upright = upright_frame(POUR_AZIMUTH)
+    rotation = _axis_rotation(upright[:, 0], POUR_TILT) @ upright
+    axis = rotation[:, 2]
+    ahead = np.array([axis[0], axis[1], 0.0]) / math.hypot(axis[0], axis[1])
+    rotation.flags.writeable = ahead.flags.writeable = False
+    return rotation, ahead
+
+
 def pour_pose(pot: np.ndarray = DEFAULT_POT) -> np.ndarray:
     """The pouring pose for a pot whose bottom centre is at `pot` (module docstring)."""
-    upright = upright_frame(POUR_AZIMUTH)
+    rotation, ahead = _pour_orientation()
     pose = np.eye(4)
-    pose[:3, :3] = _axis_rotation(upright[:, 0], POUR_TILT) @ upright
+    pose[:3, :3] = rotation
     axis = pose[:3, 2]
-    ahead = np.array([axis[0], axis[1], 0.0]) / math.hypot(axis[0], axis[1])  # where the cup's mouth looks
     rim = np.asarray(pot, dtype=float) + [0.0, 0.0, RIM_HEIGHT] - POUR_LEAD * ahead
     pose[:3, 3] = rim - (scene.CUP_HEIGHT + scene.WALL) * axis
     return pose

@@ -191,12 +191,10 @@ def sphere_kinematics(
 
 
 @numba.njit(cache=True)
-def robot_kinematics(
-    q, parents, placements, axes, kinds, dofs, support, frame_joint, frame_placement, sphere_joints, sphere_local
-):
-    """`Robot.kinematics` at q from a chain's arrays (`Chain`, in its field order): the
-    end-effector pose (4, 4) and Jacobian (6, nv), the sphere centres (S, 3) and Jacobians
-    (S, 3, nv)."""
+def robot_kinematics(q, chain):
+    """`Robot.kinematics` at q from a chain's arrays (`chain_arrays`): the end-effector pose
+    (4, 4) and Jacobian (6, nv), the sphere centres (S, 3) and Jacobians (S, 3, nv)."""
+    parents, placements, axes, kinds, dofs, support, frame_joint, frame_placement, sphere_joints, sphere_local = chain
     n, spheres = support.shape[1], sphere_joints.shape[0]
     poses, ee = np.empty((parents.shape[0] + 1, 4, 4)), np.empty((4, 4))
     joint_poses(q, parents, placements, axes, kinds, dofs, poses)
@@ -209,7 +207,7 @@ def robot_kinematics(
 
 
 def chain_arrays(chain: Chain) -> tuple:
-    """The arrays `robot_kinematics` takes after q, from `chain`."""
+    """`chain` as the tuple of arrays that the compiled kernels take."""
     return (
         chain.parents, chain.placements, chain.axes, chain.kinds, chain.dofs, chain.support,
         chain.frame_joint, chain.frame_placement, chain.sphere_joints, chain.sphere_local,
@@ -226,6 +224,6 @@ class CompiledKinematics:
 
     def __call__(self, q: np.ndarray) -> CompiledKinematics:
         self.ee_pose, self.ee_jacobian, self.sphere_centers, self.sphere_jacobians = robot_kinematics(
-            np.asarray(q, dtype=float), *self._arrays
+            np.asarray(q, dtype=float), self._arrays
         )
         return self

@@ -311,7 +311,7 @@ def _jlog3(angle, log, out):
 @numba.njit(cache=True)
 def reach_step(
     q, qdot, noise, config,
-    parents, placements, axes, kinds, dofs, support, frame_joint, frame_placement, sphere_joints, sphere_local,
+    chain,
     sphere_radii, obstacle_centers, obstacle_radii, target_position, has_rotation, target_rotation,
     energies, max_acceleration, velocity_limits, control_dt, q_lower, q_upper, best,
 ):  # fmt: skip
@@ -320,10 +320,8 @@ def reach_step(
     orientation metric and alpha, velocity metric, obstacle margin)."""
     dt, target_metric, target_alpha = energies[0], energies[1], energies[2]
     orientation_metric, orientation_alpha, velocity_metric, margin = energies[3], energies[4], energies[5], energies[6]
-    n, spheres, obstacles = q.shape[0], sphere_joints.shape[0], obstacle_centers.shape[0]
-    ee, jacobian, centers, sphere_jacobians = robot_kinematics(
-        q, parents, placements, axes, kinds, dofs, support, frame_joint, frame_placement, sphere_joints, sphere_local
-    )  # Robot.kinematics
+    ee, jacobian, centers, sphere_jacobians = robot_kinematics(q, chain)  # Robot.kinematics
+    n, spheres, obstacles = q.shape[0], centers.shape[0], obstacle_centers.shape[0]
     twist = _times_vector(jacobian, qdot)
     # quadratic leaves: target position, joint velocity, target orientation
     rows, goal, weight = np.empty((n + 6, n)), np.empty(n + 6), np.empty(n + 6)
@@ -406,7 +404,7 @@ def _table_distance(point, center, half, direction):
 @numba.njit(cache=True)
 def puck_step(
     q, qdot, noise, config,
-    parents, placements, axes, kinds, dofs, support, frame_joint, frame_placement, sphere_joints, sphere_local,
+    chain,
     sphere_radii, tip_offset, mallet_points, mallet_radius, table_center, table_half, table_top, attractor, psi,
     energies, max_acceleration, velocity_limits, control_dt, q_lower, q_upper, best,
 ):  # fmt: skip
@@ -416,11 +414,9 @@ def puck_step(
     velocity metric, table margin)."""
     dt, tracking_metric, attractor_metric, attractor_alpha = energies[0], energies[1], energies[2], energies[3]
     velocity_metric, table_margin = energies[4], energies[5]
-    n, spheres, mallet = q.shape[0], sphere_joints.shape[0], mallet_points.shape[0]
     # tip_state: the flange, the spheres, the points along the mallet
-    ee, jacobian, centers, sphere_jacobians = robot_kinematics(
-        q, parents, placements, axes, kinds, dofs, support, frame_joint, frame_placement, sphere_joints, sphere_local
-    )
+    ee, jacobian, centers, sphere_jacobians = robot_kinematics(q, chain)
+    n, spheres, mallet = q.shape[0], centers.shape[0], mallet_points.shape[0]
     along = _times_vector(ee[:3, :3], tip_offset[:3, 3])
     points = spheres + mallet
     bound_rows, lower = np.empty((points + 2 * n, n)), np.empty(points + 2 * n)
@@ -472,3 +468,42 @@ def _dot(a, b):
     for i in range(a.shape[0]):
         total += a[i] * b[i]
     return total
+
+
+# --- many envs in one call (`mg_policies.vector`) ----------------------------------------------
+@numba.njit(cache=True)
+def reach_steps(
+    qs, qdots, noises, config,
+    chain,
+    sphere_radii, obstacle_centers, obstacle_radii, target_positions, has_rotation, target_rotation,
+    energies, max_accelerations, velocity_limits, control_dt, q_lower, q_upper, bests,
+):  # fmt: skip
+    """`reach_step` of each env i (row i of qs, qdots, noises, target_positions, energies,
+    max_accelerations, bests) in one scene, with one optimiser; returns the feasibility of each."""
+    feasible = np.empty(qs.shape[0], dtype=np.bool_)
+    for i in range(qs.shape[0]):
+        feasible[i] = reach_step(
+            qs[i], qdots[i], noises[i], config, chain, sphere_radii, obstacle_centers, obstacle_radii,
+            target_positions[i], has_rotation, target_rotation, energies[i], max_accelerations[i], velocity_limits,
+            control_dt, q_lower, q_upper, bests[i],
+        )  # fmt: skip
+    return feasible
+
+
+@numba.njit(cache=True)
+def puck_steps(
+    qs, qdots, noises, config,
+    chain,
+    sphere_radii, tip_offset, mallet_points, mallet_radius, table_center, table_half, table_top, attractors, psis,
+    energies, max_accelerations, velocity_limits, control_dt, q_lower, q_upper, bests,
+):  # fmt: skip
+    """`puck_step` of each env i (row i of qs, qdots, noises, attractors, psis, energies,
+    max_accelerations, bests), with one optimiser; returns the feasibility of each."""
+    feasible = np.empty(qs.shape[0], dtype=np.bool_)
+    for i in range(qs.shape[0]):
+        feasible[i] = puck_step(
+            qs[i], qdots[i], noises[i], config, chain, sphere_radii, tip_offset, mallet_points, mallet_radius,
+            table_center, table_half, table_top, attractors[i], psis[i], energies[i], max_accelerations[i],
+            velocity_limits, control_dt, q_lower, q_upper, bests[i],
+        )  # fmt: skip
+    return feasible

@@ -211,19 +211,56 @@ class CompiledPuckStep:
         self.controller = controller
         self.step = CompiledStep(controller.robot)
 
+    def energies(self) -> np.ndarray:
+        e = self.controller.energies
+        return np.array(
+            [e.horizon, e.tracking_metric, e.attractor_metric, e.attractor_alpha, e.velocity_metric, e.table_margin]
+        )
+
+    def scene_arrays(self) -> tuple:
+        """The kernel's arguments after the chain's, up to the attractor."""
+        c = self.controller
+        return (c.robot.spheres.radii, c.tip_offset, MALLET_FRACTIONS, scene.MALLET_RADIUS, TABLE_BOX_CENTER,
+                TABLE_BOX_HALF, scene.TABLE_TOP)  # fmt: skip
+
     def __call__(self, q: np.ndarray, qdot: np.ndarray, puck: np.ndarray, psi: np.ndarray) -> np.ndarray:
-        c, e = self.controller, self.controller.energies
+        c = self.controller
         noise, config = self.step.optimiser_inputs(c.optimiser, c.generator)
         compiled.puck_step(
-            q, qdot, noise, config, *self.step.chain_arrays, c.robot.spheres.radii, c.tip_offset, MALLET_FRACTIONS,
-            scene.MALLET_RADIUS, TABLE_BOX_CENTER, TABLE_BOX_HALF, scene.TABLE_TOP,
-            attractor_point(puck, e.attractor_height), np.asarray(psi, dtype=float),
-            np.array([e.horizon, e.tracking_metric, e.attractor_metric, e.attractor_alpha, e.velocity_metric,
-                      e.table_margin]),
+            q, qdot, noise, config, self.step.chain_arrays, *self.scene_arrays(),
+            attractor_point(puck, c.energies.attractor_height), np.asarray(psi, dtype=float), self.energies(),
             c.max_acceleration, c.robot.velocity_limits, c.control_dt, c.robot.q_lower, c.robot.q_upper,
             self.step.best,
         )  # fmt: skip
         return self.step.best.copy()
+
+
+def joint_accelerations(
+    controllers: list[PuckCEPController], qs: np.ndarray, qdots: np.ndarray, pucks: np.ndarray, psis: np.ndarray
+) -> np.ndarray:
+    """`joint_acceleration` of each controller at its row of qs, qdots, pucks and ψs (N, ·), in
+    one compiled call when they share a robot, a tool, a control period and an optimiser (one
+    by one otherwise); each draws its own noise, so the rows are what each would return alone."""
+    first = controllers[0]
+    batchable = all(
+        c._compiled is not None and c.robot.name == first.robot.name and c.optimiser == first.optimiser
+        and c.control_dt == first.control_dt and np.array_equal(c.tip_offset, first.tip_offset)
+        for c in controllers
+    )  # fmt: skip
+    if not batchable:
+        return np.array([c.joint_acceleration(*state) for c, *state in zip(controllers, qs, qdots, pucks, psis)])
+    steps = [c._compiled for c in controllers]
+    inputs = [step.step.optimiser_inputs(c.optimiser, c.generator) for c, step in zip(controllers, steps)]
+    noises, config = np.stack([noise for noise, _ in inputs]), inputs[0][1]
+    attractors = np.array([attractor_point(puck, c.energies.attractor_height) for c, puck in zip(controllers, pucks)])
+    bests = np.empty_like(qs)
+    compiled.puck_steps(
+        qs, qdots, noises, config, steps[0].step.chain_arrays, *steps[0].scene_arrays(), attractors,
+        np.asarray(psis, dtype=float), np.array([step.energies() for step in steps]),
+        np.array([c.max_acceleration for c in controllers]), first.robot.velocity_limits, first.control_dt,
+        first.robot.q_lower, first.robot.q_upper, bests,
+    )  # fmt: skip
+    return bests
 
 
 class GuidingVelocityCEP:

@@ -148,19 +148,61 @@ class CompiledReachStep:
         self.controller = controller
         self.step = CompiledStep(controller.robot)
 
+    def energies(self) -> np.ndarray:
+        e = self.controller.energies
+        return np.array([e.horizon, e.target_metric, e.target_alpha, e.orientation_metric, e.orientation_alpha,
+                         e.velocity_metric, e.obstacle_margin])  # fmt: skip
+
+    def scene_arrays(self) -> tuple:
+        """The kernel's arguments after the chain's, up to the target position."""
+        c = self.controller
+        return c.robot.spheres.radii, c.obstacle_centers, c.obstacle_radii
+
+    def rotation_arrays(self) -> tuple:
+        rotation = self.controller.target_rotation
+        return rotation is not None, np.eye(3) if rotation is None else rotation
+
     def __call__(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
-        c, e = self.controller, self.controller.energies
+        c = self.controller
         noise, config = self.step.optimiser_inputs(c.optimiser, c.generator)
-        rotation = c.target_rotation
         compiled.reach_step(
-            q, qdot, noise, config, *self.step.chain_arrays, c.robot.spheres.radii, c.obstacle_centers,
-            c.obstacle_radii, c.target_position, rotation is not None, np.eye(3) if rotation is None else rotation,
-            np.array([e.horizon, e.target_metric, e.target_alpha, e.orientation_metric, e.orientation_alpha,
-                      e.velocity_metric, e.obstacle_margin]),
-            c.max_acceleration, c.robot.velocity_limits, c.control_dt, c.robot.q_lower, c.robot.q_upper,
-            self.step.best,
+            q, qdot, noise, config, self.step.chain_arrays, *self.scene_arrays(), c.target_position,
+            *self.rotation_arrays(), self.energies(), c.max_acceleration, c.robot.velocity_limits, c.control_dt,
+            c.robot.q_lower, c.robot.q_upper, self.step.best,
         )  # fmt: skip
         return self.step.best.copy()
+
+
+def joint_accelerations(controllers: list[CEPReachController], qs: np.ndarray, qdots: np.ndarray) -> np.ndarray:
+    """`joint_acceleration` of each controller at its row of qs and qdots (N, n), in one
+    compiled call when they share a robot, a scene, a target rotation, a control period and an
+    optimiser (one by one otherwise); each draws its own noise, so the rows are what each would
+    return alone."""
+    first = controllers[0]
+
+    def same(c: CEPReachController) -> bool:
+        rotations = (c.target_rotation, first.target_rotation)
+        return (
+            c._compiled is not None and c.robot.name == first.robot.name and c.optimiser == first.optimiser
+            and c.control_dt == first.control_dt and np.array_equal(c.obstacle_centers, first.obstacle_centers)
+            and np.array_equal(c.obstacle_radii, first.obstacle_radii)
+            and (rotations[0] is None) == (rotations[1] is None)
+            and (rotations[0] is None or np.array_equal(*rotations))
+        )  # fmt: skip
+
+    if not all(same(c) for c in controllers):
+        return np.array([c.joint_acceleration(q, qdot) for c, q, qdot in zip(controllers, qs, qdots)])
+    steps = [c._compiled for c in controllers]
+    inputs = [step.step.optimiser_inputs(c.optimiser, c.generator) for c, step in zip(controllers, steps)]
+    noises, config = np.stack([noise for noise, _ in inputs]), inputs[0][1]
+    bests = np.empty_like(qs)
+    compiled.reach_steps(
+        qs, qdots, noises, config, steps[0].step.chain_arrays, *steps[0].scene_arrays(),
+        np.array([c.target_position for c in controllers]), *steps[0].rotation_arrays(),
+        np.array([step.energies() for step in steps]), np.array([c.max_acceleration for c in controllers]),
+        first.robot.velocity_limits, first.control_dt, first.robot.q_lower, first.robot.q_upper, bests,
+    )  # fmt: skip
+    return bests
 
 
 def cep_policy(env: gym.Env, seed: int, device: str = "cpu", energies: dict | None = None, **optimiser) -> ReachPolicy:

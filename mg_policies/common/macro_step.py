@@ -63,6 +63,13 @@ class MacroStepWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         """The structured policy's action for the inner env at observation `obs`."""
         raise NotImplementedError
 
+    @classmethod
+    def inner_actions(cls, wrappers: list[MacroStepWrapper], observations: list[Any]) -> list[np.ndarray]:
+        """`inner_action` of each of `wrappers` (all of this class) at its observation, in one
+        call: a subclass whose policy solves many envs at once overrides it, with the same
+        results as `inner_action` one by one (`mg_policies.vector` steps N envs this way)."""
+        return [wrapper.inner_action(obs) for wrapper, obs in zip(wrappers, observations)]
+
     def on_reset(self, seed: int | None) -> None:
         """Prepare the structured policy for a new episode (after the inner env's reset)."""
 
@@ -77,17 +84,43 @@ class MacroStepWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         return _handed_out(self._obs), info
 
     def step(self, action):
-        if self._obs is None:
-            raise RuntimeError("call reset() before step()")
-        action = validated_action(action, self.action_space.shape)
-        self.condition(np.clip(action, self.action_space.low, self.action_space.high))
-        for _ in range(self.inner_steps):
-            self._obs, reward, terminated, truncated, info = self.env.step(self.inner_action(self._obs))
-            if terminated or truncated:
-                break
-        return _handed_out(self._obs), float(reward), terminated, truncated, self.step_info(info)
+        return agent_steps([self], [action])[0]
 
     def compute_reward(self, achieved_goal, desired_goal, info):
         """The wrapped goal-conditioned env's `compute_reward` (an agent step's reward is its last
         inner step's)."""
         return self.env.unwrapped.compute_reward(achieved_goal, desired_goal, info)
+
+
+def agent_steps(wrappers: list[MacroStepWrapper], actions: list) -> list[tuple]:
+    """One agent step of each of `wrappers` (of one class, with equal `inner_steps`) for its
+    action: the (obs, reward, terminated, truncated, info) of each, as its own `step` gives
+    them. The inner steps go in lockstep, each one's structured-policy actions of all the
+    wrappers still running from one `inner_actions` call; a wrapper whose inner env ends its
+    episode stops there."""
+    kind, inner_steps = type(wrappers[0]), wrappers[0].inner_steps
+    if any(type(wrapper) is not kind or wrapper.inner_steps != inner_steps for wrapper in wrappers):
+        raise ValueError("agent_steps steps wrappers of one class with equal inner_steps")
+    for wrapper, action in zip(wrappers, actions):
+        if wrapper._obs is None:
+            raise RuntimeError("call reset() before step()")
+        action = validated_action(action, wrapper.action_space.shape)
+        wrapper.condition(np.clip(action, wrapper.action_space.low, wrapper.action_space.high))
+    results: list[tuple] = [()] * len(wrappers)
+    running = list(range(len(wrappers)))
+    for _ in range(inner_steps):
+        inner = kind.inner_actions([wrappers[i] for i in running], [wrappers[i]._obs for i in running])
+        still_running = []
+        for i, inner_action in zip(running, inner):
+            wrapper = wrappers[i]
+            wrapper._obs, reward, terminated, truncated, info = wrapper.env.step(inner_action)
+            results[i] = (reward, terminated, truncated, info)
+            if not (terminated or truncated):
+                still_running.append(i)
+        running = still_running
+        if not running:
+            break
+    return [
+        (_handed_out(wrapper._obs), float(reward), terminated, truncated, wrapper.step_info(info))
+        for wrapper, (reward, terminated, truncated, info) in zip(wrappers, results)
+    ]

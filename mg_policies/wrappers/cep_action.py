@@ -17,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 from mg_policies.arm.reach import ReachPolicy, reach_problem
-from mg_policies.cep.reach import CEPReachController
+from mg_policies.cep.reach import CEPReachController, joint_accelerations
 from mg_policies.common.macro_step import MacroStepWrapper
 from mg_policies.common.sampling import OptimiserConfig
 
@@ -91,3 +91,16 @@ class CEPAction(MacroStepWrapper):
 
     def inner_action(self, obs) -> np.ndarray:
         return self._policy(obs)
+
+    @classmethod
+    def inner_actions(cls, wrappers: list[CEPAction], observations: list) -> list[np.ndarray]:
+        """Every wrapper's `inner_action` from one compiled CEP call (`reach.joint_accelerations`),
+        with `ReachPolicy`'s normalisation."""
+        n = wrappers[0].controller.robot.nv
+        states = np.array([obs["observation"][: 2 * n] for obs in observations])
+        qs, qdots = np.ascontiguousarray(states[:, :n]), np.ascontiguousarray(states[:, n:])
+        accelerations = joint_accelerations([wrapper.controller for wrapper in wrappers], qs, qdots)
+        return [
+            np.clip(acceleration / wrapper._policy.max_acceleration, -1.0, 1.0).astype(np.float32)
+            for acceleration, wrapper in zip(accelerations, wrappers)
+        ]

@@ -15,7 +15,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from mg_policies.cep.puck import PuckCEPController, PuckEnergies
+from mg_policies.cep.puck import PuckCEPController, PuckEnergies, joint_accelerations
 from mg_policies.common.macro_step import MacroStepWrapper
 from mg_policies.common.sampling import OptimiserConfig
 
@@ -81,3 +81,19 @@ class CEPVelocity(MacroStepWrapper):
         puck = obs["observation"][3:6]
         acceleration = self.controller.joint_acceleration(inner.q, inner.qdot, puck, self.psi)
         return np.clip(acceleration / inner.max_joint_acceleration, -1.0, 1.0).astype(np.float32)
+
+    @classmethod
+    def inner_actions(cls, wrappers: list[CEPVelocity], observations: list) -> list[np.ndarray]:
+        """Every wrapper's `inner_action` from one compiled CEP call (`puck.joint_accelerations`)."""
+        inners = [wrapper.env.unwrapped for wrapper in wrappers]
+        accelerations = joint_accelerations(
+            [wrapper.controller for wrapper in wrappers],
+            np.array([inner.q for inner in inners]),
+            np.array([inner.qdot for inner in inners]),
+            np.array([obs["observation"][3:6] for obs in observations]),
+            np.array([wrapper.psi for wrapper in wrappers]),
+        )
+        return [
+            np.clip(acceleration / inner.max_joint_acceleration, -1.0, 1.0).astype(np.float32)
+            for acceleration, inner in zip(accelerations, inners)
+        ]

@@ -120,6 +120,48 @@ def cmd_bench_iflow(args: argparse.Namespace) -> None:
     report("bench iflow", rows, meta, args.json)
 
 
+def cmd_bench_train(args: argparse.Namespace) -> None:
+    from mg_envs.task import task_of
+    from training.arguments import positive_int_list, registered_env_ids
+    from training.bench.train import bench_train, check_tree
+    from training.report import report, run_metadata
+
+    registered_env_ids([args.env_id])
+    task = task_of(args.env_id)
+    if args.wrapper not in task.wrappers:
+        fitting = ", ".join(task.wrappers)
+        raise UsageError(f"--wrapper {args.wrapper!r} does not fit {args.env_id}; its wrappers: {fitting}")
+    env_counts = positive_int_list(args.envs, "--envs")
+    peer = check_tree(args.peer_tree) if args.peer_tree is not None else None
+    meta = run_metadata(args.seed, steps=args.steps, rounds=args.rounds, peer_tree=str(peer) if peer else None)
+    rows = bench_train(args.env_id, args.wrapper, args.algo, env_counts, args.vectorization, args.steps, args.seed,
+                       rounds=args.rounds, peer_tree=peer, peer_vectorization=args.peer_vectorization)  # fmt: skip
+    report("bench train", rows, meta, args.json)
+
+
+def add_bench_train(subparsers) -> None:
+    """`mg bench train`."""
+    from training.train.run_config import VECTORIZATIONS
+
+    train = subparsers.add_parser(
+        "train", help="agent steps/s of whole training and of the envs alone, per number of envs, vs another tree"
+    )
+    train.add_argument("env_id", help="a registered id, e.g. mg/PuckHit-v0")
+    train.add_argument("--wrapper", required=True, help="the structured policy the agent acts through, e.g. cep")
+    train.add_argument("--algo", choices=("ppo", "sac", "td3", "ddpg"), required=True)
+    train.add_argument("--envs", default="1,4,16", help="numbers of envs, comma-separated (default 1,4,16)")
+    train.add_argument("--vectorization", choices=VECTORIZATIONS, default="batched",
+                       help="this tree's (default batched)")  # fmt: skip
+    train.add_argument("--steps", type=positive_int, default=2000, help="agent steps per measurement (default 2000)")
+    train.add_argument("--rounds", type=positive_int, default=1, help="measurements per tree and number of envs")
+    train.add_argument("--peer-tree", default=None, help="another checkout of mg to time side by side (same Python)")
+    train.add_argument("--peer-vectorization", choices=VECTORIZATIONS, default="subprocess",
+                       help="the peer tree's (default subprocess: a tree before batching has only it)")  # fmt: skip
+    train.add_argument("--seed", type=seed_int, default=0)
+    train.add_argument("--json", default=None, metavar="PATH", help="write the result document here")
+    train.set_defaults(run=cmd_bench_train)
+
+
 def add_bench_env(subparsers) -> None:
     """`mg bench env`."""
     env = subparsers.add_parser("env", help="env steps/s with random actions vs raw mj_step/s of the same model")

@@ -23,6 +23,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_bench_iflow(targets)
     bench.add_bench_grasp_sampling(targets)
     bench.add_bench_cep(targets)
+    bench.add_bench_train(targets)
 
     train_parser = commands.add_parser("train", help="training: mg train iflow ... or mg train ENV_ID --algo ...")
     trainers = train_parser.add_subparsers(dest="trainer", required=True, action=TrainTargets)

@@ -24,6 +24,7 @@ def cmd_train_agent(args: argparse.Namespace) -> None:
         seed=args.seed,
         envs=args.envs,
         epoch_steps=args.epoch_steps,
+        vectorization=args.vectorization,
     )
     try:
         summary = train_agent(config, args.out, resume=args.resume)
@@ -82,7 +83,7 @@ def cmd_train_grasp_dif(args: argparse.Namespace) -> None:
 
 def add_train_agent(trainers) -> None:
     from mg_policies.wrappers.by_name import WRAPPER_NAMES
-    from training.train.run_config import ALGOS
+    from training.train.run_config import ALGOS, VECTORIZATIONS
 
     agent = trainers.add_parser(
         "agent",
@@ -100,8 +101,13 @@ def add_train_agent(trainers) -> None:
         "--hyperparameters", default="{}", help="JSON overrides of the algorithm's (thesis Tables A.3-A.5 on PuckHit)"
     )
     agent.add_argument("--timesteps", type=positive_int, required=True, help="agent steps in all (over every env)")
+    agent.add_argument("--envs", type=positive_int, default=1, help="envs stepped together (default 1)")
     agent.add_argument(
-        "--envs", type=positive_int, default=1, help="envs stepped together, in subprocesses (default 1)"
+        "--vectorization",
+        choices=VECTORIZATIONS,
+        default="subprocess",
+        help="subprocess: one env per process; batched: all in this one, their structured policy solved for all "
+        "at once (needs --wrapper; SB3's algorithms)",
     )
     agent.add_argument(
         "--epoch-steps", type=positive_int, default=3000, help="agent steps per logged epoch (default 3000)"

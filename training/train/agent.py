@@ -27,7 +27,7 @@ from typing import Any
 from mg_envs.errors import UsageError
 from training.train.checkpoints import Checkpoints
 from training.train.epoch_log import EpochLog, LogState
-from training.train.run_config import ALGOS, RunConfig, default_hyperparameters, make_env
+from training.train.run_config import ALGOS, VECTORIZATIONS, RunConfig, default_hyperparameters, make_env
 
 
 def train_agent(config: RunConfig, out: str | Path, resume: bool = False, progress: bool = True) -> dict[str, Any]:
@@ -38,6 +38,10 @@ def train_agent(config: RunConfig, out: str | Path, resume: bool = False, progre
     out = Path(out)
     if config.algo not in ALGOS:
         raise UsageError(f"unknown --algo {config.algo!r}; choose from {list(ALGOS)}")
+    if config.vectorization not in VECTORIZATIONS:
+        raise UsageError(f"unknown --vectorization {config.vectorization!r}; choose from {list(VECTORIZATIONS)}")
+    if config.vectorization == "batched" and (config.wrapper == "none" or config.algo == "torchrl-ppo"):
+        raise UsageError("--vectorization batched steps the envs of a structured policy (--wrapper), for SB3's algos")
     if config.algo == "torchrl-ppo" and importlib.util.find_spec("torchrl") is None:
         raise UsageError("--algo torchrl-ppo needs torchrl: pip install 'mg[torchrl]' (pip install -e '.[torchrl]')")
     checkpoints = Checkpoints(out)

@@ -18,6 +18,9 @@ import gymnasium as gym
 from mg_envs.errors import UsageError
 from mg_envs.task import ALGORITHMS, task_of
 
+# how --envs N envs step: each in a process of its own (one env in the trainer's process), or
+# together in the trainer's process, their structured policies solved in one call per inner step
+VECTORIZATIONS = ("subprocess", "batched")
 ALGOS = ALGORITHMS  # what --algo takes: the SB3 algorithms (ppo, sac, td3, ddpg) and torchrl-ppo
 TORCHRL_DEFAULTS = {  # SB3's PPO defaults, 128-128 networks
     "learning_rate": 3e-4,
@@ -44,6 +47,7 @@ class RunConfig:
     seed: int = 0
     envs: int = 1
     epoch_steps: int = 3000
+    vectorization: str = "subprocess"  # VECTORIZATIONS; runs written before it existed are "subprocess"
 
     def write(self, out: Path) -> None:
         (out / "run.json").write_text(json.dumps(asdict(self), indent=2) + "\n")

@@ -16,11 +16,19 @@ from training.train.run_config import RunConfig, make_env
 
 
 def _vector_env(config: RunConfig):
+    """The run's `--envs` envs: `--vectorization subprocess` one per process (in this process
+    when there is one), `batched` all here, stepped in lockstep (`mg_policies.vector`)."""
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    vec_cls = SubprocVecEnv if config.envs > 1 else DummyVecEnv
-    return make_vec_env(functools.partial(make_env, config), n_envs=config.envs, seed=config.seed, vec_env_cls=vec_cls)
+    from mg_policies.vector import BatchedDummyVecEnv, Lockstep
+
+    make_one = functools.partial(make_env, config)
+    if config.vectorization == "batched":
+        make_one, vec_cls = (lambda: Lockstep(make_env(config))), BatchedDummyVecEnv
+    else:
+        vec_cls = SubprocVecEnv if config.envs > 1 else DummyVecEnv
+    return make_vec_env(make_one, n_envs=config.envs, seed=config.seed, vec_env_cls=vec_cls)
 
 
 def sb3_class(algo: str):

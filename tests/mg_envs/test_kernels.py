@@ -3,17 +3,42 @@
 import numpy as np
 import pytest
 
-from mg_envs.core import kernels
-from mg_envs.small_vectors import cross_columns, norm3
+from mg_envs import kernels
+from mg_envs.small_vectors import norm3
 
 RNG = np.random.default_rng(0)
 
 
-def test_norm3_and_cross_columns_are_numpys_bitwise():
+def test_norm3_and_the_lever_cross_are_numpys_bitwise():
     for _ in range(2000):
-        vector, matrix = RNG.normal(size=3) * RNG.uniform(0, 10), RNG.normal(size=(3, 7))
+        vector, jacobian = RNG.normal(size=3) * RNG.uniform(0, 10), RNG.normal(size=(6, 7))
         assert norm3(vector) == float(np.linalg.norm(vector))
-        assert np.array_equal(cross_columns(vector, matrix), np.cross(vector, matrix, axis=0))
+        expected = jacobian.copy()
+        expected[:3] -= np.cross(vector, jacobian[3:], axis=0)
+        kernels.subtract_lever_cross(jacobian, vector)
+        assert np.array_equal(jacobian, expected)
+
+
+def test_the_computed_torque_is_the_numpy_expressions_bitwise():
+    for _ in range(500):
+        torque, bias, passive = RNG.normal(size=(3, 9)) * 10
+        dofs, motors = RNG.permutation(9)[:7], RNG.permutation(8)[:7]
+        ctrl, expected = np.zeros(8), np.zeros(8)
+        expected[motors] = (torque + (bias - passive))[dofs]
+        kernels.computed_torque(torque, bias, passive, dofs, motors, ctrl)
+        assert np.array_equal(ctrl, expected)
+
+
+def test_contact_pairs_and_pair_queries_match_numpy():
+    for _ in range(500):
+        count = RNG.integers(0, 12)
+        geoms, distances = RNG.integers(0, 20, (count, 2)).astype(np.int32), RNG.normal(size=count) * 1e-3
+        pairs = kernels.touching_pairs(geoms, distances)
+        assert np.array_equal(pairs, geoms[distances <= 0.0]) and pairs.dtype == geoms.dtype
+        mask_a, mask_b = RNG.random(20) < 0.3, RNG.random(20) < 0.3
+        a, b = mask_a[pairs], mask_b[pairs]
+        expected = bool(np.any(a[:, 0] & b[:, 1] | a[:, 1] & b[:, 0])) if len(pairs) else False
+        assert kernels.pairs_between(pairs, mask_a, mask_b) == expected
 
 
 def _numpy_commanded_acceleration(action, velocity, max_acc, vmax, dt, q, qdot, upper, lower, braking):

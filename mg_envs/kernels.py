@@ -69,3 +69,56 @@ def state_out_of_bounds(
         if abs(qvel[dof_ids[i]]) > runaway_speed[i] or q < q_low[i] or q > q_high[i]:
             return True
     return False
+
+
+@numba.njit(cache=True)
+def subtract_lever_cross(jacobian: np.ndarray, lever: np.ndarray) -> None:
+    """`jacobian[:3] -= np.cross(lever, jacobian[3:], axis=0)` in place: the linear rows of a
+    6 x n Jacobian moved from a frame's origin to a point at `lever` from it (J_v − [r]× J_ω)."""
+    x, y, z = lever[0], lever[1], lever[2]
+    for j in range(jacobian.shape[1]):
+        wx, wy, wz = jacobian[3, j], jacobian[4, j], jacobian[5, j]
+        jacobian[0, j] = jacobian[0, j] - (y * wz - z * wy)
+        jacobian[1, j] = jacobian[1, j] - (z * wx - x * wz)
+        jacobian[2, j] = jacobian[2, j] - (x * wy - y * wx)
+
+
+@numba.njit(cache=True)
+def computed_torque(
+    mass_times_acceleration: np.ndarray,
+    bias: np.ndarray,
+    passive: np.ndarray,
+    dofs: np.ndarray,
+    motors: np.ndarray,
+    ctrl: np.ndarray,
+) -> None:
+    """ctrl[motors] = (M a* + (qfrc_bias − qfrc_passive))[dofs], as `ArmEnv._apply_computed_torque`
+    computed it in numpy (`torque += bias - passive`, then the arm's entries)."""
+    for i in range(dofs.shape[0]):
+        d = dofs[i]
+        ctrl[motors[i]] = mass_times_acceleration[d] + (bias[d] - passive[d])
+
+
+@numba.njit(cache=True)
+def touching_pairs(geoms: np.ndarray, distances: np.ndarray) -> np.ndarray:
+    """`geoms[distances <= 0]`: the geom pairs (k, 2) of the contacts that touch or penetrate."""
+    count = 0
+    for distance in distances:
+        count += distance <= 0.0
+    pairs = np.empty((count, 2), dtype=geoms.dtype)
+    k = 0
+    for i in range(distances.shape[0]):
+        if distances[i] <= 0.0:
+            pairs[k, 0], pairs[k, 1] = geoms[i, 0], geoms[i, 1]
+            k += 1
+    return pairs
+
+
+@numba.njit(cache=True)
+def pairs_between(pairs: np.ndarray, mask_a: np.ndarray, mask_b: np.ndarray) -> bool:
+    """Whether a pair joins a geom of mask_a and one of mask_b (either way round)."""
+    for k in range(pairs.shape[0]):
+        g1, g2 = pairs[k, 0], pairs[k, 1]
+        if (mask_a[g1] and mask_b[g2]) or (mask_a[g2] and mask_b[g1]):
+            return True
+    return False

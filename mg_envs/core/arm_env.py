@@ -214,11 +214,13 @@ class ArmEnv(gym.Env):
     # --- state -----------------------------------------------------------------------------
     @property
     def q(self) -> np.ndarray:
-        return self.data.qpos[self.qpos_ids]  # indexing by an id array copies
+        """The robot's joint positions (a copy)."""
+        return np.array(self.data.qpos[self._qpos_index])  # a view where the ids are consecutive, copied
 
     @property
     def qdot(self) -> np.ndarray:
-        return self.data.qvel[self.dof_ids]
+        """The robot's joint velocities (a copy)."""
+        return np.array(self.data.qvel[self._dof_index])
 
     def get_state(self) -> dict[str, np.ndarray | float]:
         """The full simulator state (every body, not only the robot)."""

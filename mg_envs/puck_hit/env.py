@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -23,7 +24,27 @@ AT_REST = 0.02  # m/s: the puck's speed below which it counts as at rest
 EE_BOUNDS = (np.array([-1.6, -1.6, -0.5]), np.array([1.6, 1.6, 2.0]))  # beyond the mallet's reach
 PUCK_BOUNDS = (np.array([-3.0, -3.0, 0.0]), np.array([3.0, 3.0, 2.0]))  # the puck's position is clipped to it
 SPEED_BOUND = 10.0  # m/s: the puck's and the tip's velocities are clipped to it
-_ZEROS3 = np.zeros(3)
+_PUCK_BOUNDS = (PUCK_BOUNDS[0].tolist(), PUCK_BOUNDS[1].tolist())
+
+
+class PuckState(NamedTuple):
+    """What a step's observation, reward and outcome read at one state (`PuckHitEnv._now`); the
+    puck clipped into PUCK_BOUNDS where the goals and the observation hold it."""
+
+    observation: np.ndarray  # (18,)
+    achieved: np.ndarray  # (6,)
+    desired: np.ndarray  # (6,)
+    goal_distance: float  # the clipped puck to the target
+    offset_distance: float  # the tip to the clipped puck
+    tip_puck_distance: float  # the tip to the puck
+    puck_target_distance: float
+    puck_target_offset: tuple[float, float]  # x, y of the puck from the target
+
+
+def _norm(vector: list[float]) -> float:
+    """`np.linalg.norm` of a 3-vector of floats, bitwise."""
+    x, y, z = vector
+    return math.sqrt(x * x + y * y + z * z)
 
 
 def _table_contacts(info, shape: tuple[int, ...]) -> np.ndarray:
@@ -162,12 +183,8 @@ class PuckHitEnv(ArmEnv, GoalEnv):
         """The mallet tip's linear velocity (world axes)."""
         return self.robot.frame_jacobian(self.q, point=self.tip_offset[:3, 3])[:3] @ self.qdot
 
-    def _tip_now(self) -> tuple[np.ndarray, np.ndarray]:
-        """(`tip_pose()[:3, 3]`, `tip_velocity()`), computed once per state (the observation,
-        reward and outcome of a step all read them) from one pinocchio pass, bitwise the same."""
-        return self._once_per_state("tip", self._tip_kinematics)
-
     def _tip_kinematics(self) -> tuple[np.ndarray, np.ndarray]:
+        """(`tip_pose()[:3, 3]`, `tip_velocity()`) from one pinocchio pass, bitwise the same."""
         flange, jacobian = self.robot.frame_pose_and_jacobian(self.q, point=self.tip_offset[:3, 3])
         return (flange @ self.tip_offset)[:3, 3], jacobian[:3] @ self.qdot
 
@@ -191,29 +208,35 @@ class PuckHitEnv(ArmEnv, GoalEnv):
         target = [rng.uniform(*TARGET_REGION[0]), rng.uniform(*TARGET_REGION[1]), scene.TABLE_TOP]
         self.data.mocap_pos[self._target_mocap] = target
 
-    def _goals(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(the puck's position clipped into its bounds, achieved goal, desired goal), once per state."""
-        return self._once_per_state("goals", self._goals_now)
+    def _now(self) -> PuckState:
+        """This state's observation, goals and distances, once per state."""
+        return self._once_per_state("now", self._state_now)
 
-    def _goals_now(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        tip, _ = self._tip_now()
-        puck = np.minimum(np.maximum(self.puck_position(), PUCK_BOUNDS[0]), PUCK_BOUNDS[1])  # np.clip, cheaper
-        return puck, np.concatenate([puck, tip - puck]), np.concatenate([self.target_position(), _ZEROS3])
+    def _state_now(self) -> PuckState:
+        """`PuckState` in Python floats: the same IEEE operations as numpy's clip, concatenate
+        and norm on 3-vectors (bitwise), without numpy's per-call overhead (a few µs a call)."""
+        tip, tip_velocity = (vector.tolist() for vector in self._tip_kinematics())
+        raw = self.data.qpos[self._puck_qpos.start : self._puck_qpos.start + 3].tolist()
+        target = self.data.mocap_pos[self._target_mocap].tolist()
+        puck = [min(max(x, low), high) for x, low, high in zip(raw, *_PUCK_BOUNDS)]  # np.clip
+        offset = [a - b for a, b in zip(tip, puck)]
+        speed = [min(max(v, -SPEED_BOUND), SPEED_BOUND) for v in self.data.qvel[self._puck_qvel][:3].tolist()]
+        tip_speed = [min(max(v, -SPEED_BOUND), SPEED_BOUND) for v in tip_velocity]
+        return PuckState(
+            observation=np.array(tip + puck + offset + speed + tip_speed + target),
+            achieved=np.array(puck + offset),
+            desired=np.array(target + [0.0, 0.0, 0.0]),
+            goal_distance=_norm([a - b for a, b in zip(puck, target)]),
+            offset_distance=_norm([a - 0.0 for a in offset]),  # achieved[3:] - desired[3:], as compute_reward
+            tip_puck_distance=_norm([a - b for a, b in zip(tip, raw)]),
+            puck_target_distance=_norm([a - b for a, b in zip(raw, target)]),
+            puck_target_offset=(raw[0] - target[0], raw[1] - target[1]),
+        )
 
     def _get_obs(self) -> dict[str, np.ndarray]:
-        tip, tip_velocity = self._tip_now()
-        puck, achieved, desired = self._goals()
-        observation = np.concatenate(
-            [
-                tip,
-                puck,
-                tip - puck,
-                np.minimum(np.maximum(self.puck_velocity(), -SPEED_BOUND), SPEED_BOUND),
-                np.minimum(np.maximum(tip_velocity, -SPEED_BOUND), SPEED_BOUND),
-                self.target_position(),
-            ]
-        )
-        return {"observation": observation, "achieved_goal": achieved.copy(), "desired_goal": desired.copy()}
+        now = self._now()
+        return {"observation": now.observation.copy(), "achieved_goal": now.achieved.copy(),
+                "desired_goal": now.desired.copy()}  # fmt: skip
 
     # --- rewards and outcomes --------------------------------------------------------------
     def compute_reward(self, achieved_goal, desired_goal, info):
@@ -232,9 +255,9 @@ class PuckHitEnv(ArmEnv, GoalEnv):
     def compute_truncated(self, achieved_goal, desired_goal, info):
         return False
 
-    def _distances(self, tip: np.ndarray) -> dict[str, float]:
-        puck = self.puck_position()
-        return {"tip_puck_distance": norm3(tip - puck), "puck_target_distance": norm3(puck - self.target_position())}
+    def _distances(self) -> dict[str, float]:
+        now = self._now()
+        return {"tip_puck_distance": now.tip_puck_distance, "puck_target_distance": now.puck_target_distance}
 
     def _table_contact(self) -> bool:
         """Whether the robot touched the table during the last step (once per step)."""
@@ -242,20 +265,20 @@ class PuckHitEnv(ArmEnv, GoalEnv):
 
     def _get_reward(self, action: np.ndarray) -> tuple[float, dict[str, float]]:
         """`compute_reward` of this step's goals, in floats (bitwise the same)."""
-        _, achieved, desired = self._goals()
-        reward = -norm3(achieved[:3] - desired[:3])
+        now = self._now()
+        reward = -now.goal_distance
         if self.reward != "r3":
-            reward = reward - norm3(achieved[3:] - desired[3:])
+            reward = reward - now.offset_distance
         if self.reward != "r1":
             reward = reward + TABLE_PENALTY * float(self._table_contact())
-        return reward, self._distances(self._tip_now()[0])
+        return reward, self._distances()
 
     def evaluate(self) -> dict[str, Any]:
         touching = self._table_contact()
         self._table_contacts += int(touching)
-        offset = self.puck_position() - self.target_position()
+        now = self._now()
         at_rest = norm3(self.puck_velocity()) < AT_REST
-        success = bool(at_rest and np.hypot(offset[0], offset[1]) < scene.TARGET_RADIUS)
+        success = bool(at_rest and np.hypot(*now.puck_target_offset) < scene.TARGET_RADIUS)
         return {
             "success": success,
             "is_success": success,
@@ -267,4 +290,4 @@ class PuckHitEnv(ArmEnv, GoalEnv):
         return self.compute_terminated(None, None, info)
 
     def _reset_info(self) -> dict[str, Any]:
-        return {**self._distances(self._tip_now()[0]), **self.evaluate(), "diverged": False}
+        return {**self._distances(), **self.evaluate(), "diverged": False}

@@ -71,7 +71,10 @@ def test_bench_cep_times_cep_and_the_baselines_on_the_same_states(tmp_path):
         ]
     )
     rows = read(path)
-    assert [(r["method"], r["particles"]) for r in rows] == [("cep", 5), ("cep", 20), ("rmp", None), ("apf", None)]
+    reference = "cep (numpy reference)"
+    assert [(r["method"], r["particles"]) for r in rows] == [
+        ("cep", 5), ("cep", 20), (reference, 5), (reference, 20), ("rmp", None), ("apf", None)
+    ]  # fmt: skip
     assert all(0 < r["median_ms"] <= r["p95_ms"] for r in rows)
 
 

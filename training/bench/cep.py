@@ -88,12 +88,20 @@ def bench_cep(
         env = gym.make("mg/CageReach-v0", scene=scene, goal=goal)
         problem = reach_problem(env)
         settings = list(product(particles, steps))
+        # on the CPU the compiled step (the default) and the numpy reference it is tested against
+        references = (False, True) if torch.device(device).type == "cpu" else (False,)
         controllers = [
-            CEPReachController(problem, optimiser=OptimiserConfig(particles=n, steps=i), device=device, seed=seed)
+            CEPReachController(problem, optimiser=OptimiserConfig(particles=n, steps=i), device=device, seed=seed,
+                               reference=reference)  # fmt: skip
+            for reference in references
             for n, i in settings
         ] + [BASELINES[name](env, seed).controller for name in baselines]
         timings = time_controllers(controllers, states, repeats, desc=f"bench cep {scene}")
-        labels = [("cep", n, i, device) for n, i in settings] + [(name, None, None, "cpu") for name in baselines]
+        labels = [
+            ("cep (numpy reference)" if reference else "cep", n, i, device)
+            for reference in references
+            for n, i in settings
+        ] + [(name, None, None, "cpu") for name in baselines]
         for (method, count, iterations, where), timing in zip(labels, timings):
             row = {"method": method, "scene": scene, "particles": count, "steps": iterations, "device": where}
             rows.append(row | timing)

@@ -105,6 +105,7 @@ nav:
       - Picking amidst clutter (pick): results/pick.md
       - CEP timing (bench cep): results/bench-cep.md
       - Simulation speed (bench env): results/bench-env.md
+      - Training throughput (bench train): results/bench-train.md
       - Field query speed (bench iflow): results/bench-iflow.md
       - Design choices and their measurements: results/design_choices.md
   - API reference:

@@ -34,7 +34,7 @@ from mg_envs.robots import Robot
 from mg_policies.arm.experts import BoundLeaf, QuadraticLeaf
 from mg_policies.arm.reach import acceleration_box
 from mg_policies.cep import compiled, leaves
-from mg_policies.cep.compiled import CompiledStep
+from mg_policies.cep.compiled import CompiledStep, Noise, compiled_config
 from mg_policies.cep.composition import ComposedEnergy
 from mg_policies.common.sampling import OptimiserConfig, optimise
 
@@ -43,6 +43,7 @@ from mg_policies.common.sampling import OptimiserConfig, optimise
 # (with only the middle and the tip, the mallet's side between them struck the table's edge)
 MALLET_POINTS = tuple(np.linspace(0.25, 1.0, 7))
 MALLET_FRACTIONS = np.array(MALLET_POINTS)
+_IDENTITY3, _ONES3 = np.eye(3), np.ones(3)  # π_g's velocity leaf: rows I, weight 1
 
 
 @dataclass(frozen=True)
@@ -272,6 +273,9 @@ class GuidingVelocityCEP:
 
     Residual control adds the agent's ψ to this v: the table energy shapes only π_g's share of
     the motion, which is the baseline's point.
+
+    Its optimisation runs compiled (`compiled.optimise`), or in numpy with `reference=True`, the
+    reference it is tested against; both draw the same particles.
     """
 
     def __init__(
@@ -280,10 +284,13 @@ class GuidingVelocityCEP:
         energies: PuckEnergies | None = None,
         optimiser: OptimiserConfig | None = None,
         seed: int = 0,
+        reference: bool = False,
     ):
         self.max_speed = float(max_speed)
         self.energies, self.optimiser = energies or PuckEnergies(), optimiser or OptimiserConfig(steps=3)
         self.generator = torch.Generator().manual_seed(seed)
+        self.reference = reference
+        self._compiled_inputs = None if reference else (Noise(self.optimiser, 3), compiled_config(self.optimiser))
 
     def velocity(self, tip: np.ndarray, puck: np.ndarray) -> np.ndarray:
         """π_g's tip velocity (m/s) for the tip at `tip` and the puck at `puck`."""
@@ -291,11 +298,18 @@ class GuidingVelocityCEP:
         goal = leaves.truncated_target(tip, attractor_point(puck, e.attractor_height), e.attractor_alpha)
         distance, direction = table_distance(np.asarray(tip, dtype=float)[None])
         lower = (scene.MALLET_RADIUS + e.table_margin - distance) / e.horizon
+        attraction = e.attractor_gain * (goal - tip)
+        bound = np.full(3, self.max_speed)
+        if self._compiled_inputs is not None:
+            noise, config = self._compiled_inputs
+            best = np.empty(3)
+            compiled.optimise(_IDENTITY3, attraction, _ONES3, 3, direction, lower, 1, -bound, bound,
+                              noise.draw(self.generator), config, best)  # fmt: skip
+            return best
         energy = ComposedEnergy(
-            [QuadraticLeaf(np.eye(3), e.attractor_gain * (goal - tip), 1.0)],
+            [QuadraticLeaf(np.eye(3), attraction, 1.0)],
             [BoundLeaf(direction, lower, np.array([np.inf]))],
             device=None,
         )
-        bound = np.full(3, self.max_speed)
         best, _ = optimise(energy.score, -bound, bound, self.optimiser, self.generator)
         return best

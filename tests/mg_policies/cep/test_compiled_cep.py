@@ -77,3 +77,18 @@ def test_the_rotation_log_and_its_jacobian_are_pinocchios_near_zero_and_pi():
             assert magnitude == pytest.approx(np.linalg.norm(expected), abs=1e-9)
             _jlog3(magnitude, theta, jlog)
             np.testing.assert_allclose(jlog, pin.Jlog3(rotation), atol=1e-6)
+
+
+@pytest.mark.parametrize("optimiser", [{}, {"steps": 1}, {"method": "rwr"}])
+def test_the_compiled_guiding_velocity_is_the_references(optimiser):
+    """Residual control's guide (`GuidingVelocityCEP`), near the table and away from it."""
+    from mg_policies.cep.puck import GuidingVelocityCEP
+
+    config = OptimiserConfig(**{"steps": 3, **optimiser})
+    compiled, reference = (GuidingVelocityCEP(1.0, optimiser=config, seed=4, reference=flag) for flag in (False, True))
+    rng = np.random.default_rng(6)
+    tolerance = 0.0 if config.method == "cem" else 1e-9
+    for _ in range(200):
+        tip = rng.uniform([0.4, -0.4, 0.14], [1.1, 0.4, 0.35])  # the table's top is 0.15 m high
+        puck = rng.uniform([0.6, -0.3, 0.17], [0.9, 0.3, 0.17])
+        np.testing.assert_allclose(compiled.velocity(tip, puck), reference.velocity(tip, puck), rtol=0, atol=tolerance)

@@ -5,11 +5,11 @@ of an env step's budget): the same IEEE operations in the same order, so bitwise
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
-import numpy as np
 
-
-def norm3(vector: np.ndarray) -> float:
-    """`float(np.linalg.norm(vector))` of a 3-vector."""
-    x, y, z = vector.tolist()
+def norm3(vector: Sequence[float]) -> float:
+    """`float(np.linalg.norm(vector))` of a 3-vector (a list of floats is cheapest: numpy's
+    scalars cost more per operation)."""
+    x, y, z = vector
     return math.sqrt(x * x + y * y + z * z)

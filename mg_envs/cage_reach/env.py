@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any, NamedTuple
 
 import gymnasium as gym
@@ -16,6 +15,7 @@ from mg_envs.core.rewards import reach_reward
 from mg_envs.core.scene import arm_scene, geom_ids
 from mg_envs.lie.numpy_fast import quaternion_angle
 from mg_envs.robots import load_robot
+from mg_envs.small_vectors import norm3
 
 GOALS = ("position", "pose")
 HOME = np.array([1.2, 0.1, 0.0, -1.1, 0.0, 1.3, 0.0])
@@ -200,9 +200,7 @@ class CageReachEnv(ArmEnv, GoalEnv):
         position, rotation = pose[:3, 3], pose[:3, :3]
         quat = np.clip(matrix_to_quaternion(rotation), -1.0, 1.0) if self.goal == "pose" else None
         achieved = self._goal_vector(position, quat)
-        error = (achieved[:3] - self._desired_goal[:3]).tolist()
-        # the norm as np.linalg.norm(axis=-1) sums it (bitwise the same), without its overhead
-        distance = math.sqrt(error[0] * error[0] + error[1] * error[1] + error[2] * error[2])
+        distance = norm3((achieved[:3] - self._desired_goal[:3]).tolist())  # np.linalg.norm's, bitwise
         angle = 0.0 if self.goal == "position" else float(quaternion_angle(quat, self._desired_goal[3:]))
         axes = np.minimum(np.maximum(rotation[:, :2].T.reshape(6), -1.0), 1.0)  # unit vectors, to rounding
         return FlangeState(q, position, axes, achieved, distance, angle)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from typing import Any, NamedTuple
 
@@ -39,12 +38,7 @@ class PuckState(NamedTuple):
     tip_puck_distance: float  # the tip to the puck
     puck_target_distance: float
     puck_target_offset: tuple[float, float]  # x, y of the puck from the target
-
-
-def _norm(vector: list[float]) -> float:
-    """`np.linalg.norm` of a 3-vector of floats, bitwise."""
-    x, y, z = vector
-    return math.sqrt(x * x + y * y + z * z)
+    puck_speed: float
 
 
 def _table_contacts(info, shape: tuple[int, ...]) -> np.ndarray:
@@ -216,21 +210,23 @@ class PuckHitEnv(ArmEnv, GoalEnv):
         """`PuckState` in Python floats: the same IEEE operations as numpy's clip, concatenate
         and norm on 3-vectors (bitwise), without numpy's per-call overhead (a few µs a call)."""
         tip, tip_velocity = (vector.tolist() for vector in self._tip_kinematics())
-        raw = self.data.qpos[self._puck_qpos.start : self._puck_qpos.start + 3].tolist()
-        target = self.data.mocap_pos[self._target_mocap].tolist()
+        raw, velocity, target = (
+            v.tolist() for v in (self.puck_position(), self.puck_velocity(), self.target_position())
+        )
         puck = [min(max(x, low), high) for x, low, high in zip(raw, *_PUCK_BOUNDS)]  # np.clip
         offset = [a - b for a, b in zip(tip, puck)]
-        speed = [min(max(v, -SPEED_BOUND), SPEED_BOUND) for v in self.data.qvel[self._puck_qvel][:3].tolist()]
+        speed = [min(max(v, -SPEED_BOUND), SPEED_BOUND) for v in velocity]
         tip_speed = [min(max(v, -SPEED_BOUND), SPEED_BOUND) for v in tip_velocity]
         return PuckState(
             observation=np.array(tip + puck + offset + speed + tip_speed + target),
             achieved=np.array(puck + offset),
             desired=np.array(target + [0.0, 0.0, 0.0]),
-            goal_distance=_norm([a - b for a, b in zip(puck, target)]),
-            offset_distance=_norm([a - 0.0 for a in offset]),  # achieved[3:] - desired[3:], as compute_reward
-            tip_puck_distance=_norm([a - b for a, b in zip(tip, raw)]),
-            puck_target_distance=_norm([a - b for a, b in zip(raw, target)]),
+            goal_distance=norm3([a - b for a, b in zip(puck, target)]),
+            offset_distance=norm3([a - 0.0 for a in offset]),  # achieved[3:] - desired[3:], as compute_reward
+            tip_puck_distance=norm3([a - b for a, b in zip(tip, raw)]),
+            puck_target_distance=norm3([a - b for a, b in zip(raw, target)]),
             puck_target_offset=(raw[0] - target[0], raw[1] - target[1]),
+            puck_speed=norm3(velocity),
         )
 
     def _get_obs(self) -> dict[str, np.ndarray]:
@@ -277,7 +273,7 @@ class PuckHitEnv(ArmEnv, GoalEnv):
         touching = self._table_contact()
         self._table_contacts += int(touching)
         now = self._now()
-        at_rest = norm3(self.puck_velocity()) < AT_REST
+        at_rest = now.puck_speed < AT_REST
         success = bool(at_rest and np.hypot(*now.puck_target_offset) < scene.TARGET_RADIUS)
         return {
             "success": success,

@@ -7,8 +7,8 @@ It is the numpy path of `mg_policies.cep.leaves`, `composition` and
 there: quadratic rows A (goal g, weight w per row) and one-sided bound rows B a >= l, so a
 particle a scores E(a) = −Σ_k w_k (A_k a − g_k)² and violates by Σ_b max(l_b − B_b a, 0)
 (`ComposedEnergy.score`). The noise comes in from the controller's torch generator, drawn as
-the numpy path draws it, so both paths sample the same particles; their actions agree to
-rounding (`tests/mg_policies/cep/test_compiled_cep.py`: 1e-9 on recorded states).
+the numpy path draws it, so both paths sample the same particles; their actions agree
+bitwise under CEM and to rounding under RWR (`tests/mg_policies/cep/test_compiled_cep.py`).
 """
 
 from __future__ import annotations
@@ -29,26 +29,40 @@ CEM, RWR = 0, 1
 def compiled_config(config: OptimiserConfig) -> np.ndarray:
     """`config` as the compiled optimiser reads it: (method, elite count, temperature,
     smoothing, initial std)."""
-    elite_count = max(1, int(-(-config.elite_fraction * config.particles // 1)))  # as sampling.refit
     method = CEM if config.method == "cem" else RWR
-    return np.array([method, elite_count, config.temperature, config.smoothing, config.initial_std], dtype=float)
+    return np.array([method, config.elite_count, config.temperature, config.smoothing, config.initial_std], dtype=float)
 
 
-class CompiledStep:
-    """What a controller's compiled step keeps between calls: its robot's chain, the action's
-    buffer, and its noise buffer and optimiser settings (rebuilt when the optimiser changes)."""
+class OptimiserInputs:
+    """A compiled optimisation's inputs that come from its `OptimiserConfig`, for actions of
+    n dimensions: the noise buffer and `compiled_config`, rebuilt when the config changes."""
 
-    def __init__(self, robot: Robot):
-        self.chain_arrays = chain_arrays(chain_of(robot))
-        self.best = np.empty(robot.nv)
-        self.n = robot.nv
+    def __init__(self, n: int):
+        self.n = n
         self._optimiser: OptimiserConfig | None = None
 
-    def optimiser_inputs(self, optimiser: OptimiserConfig, generator: torch.Generator) -> tuple[np.ndarray, np.ndarray]:
+    def __call__(self, optimiser: OptimiserConfig, generator: torch.Generator) -> tuple[np.ndarray, np.ndarray]:
         """(this step's noise, drawn from `generator`; `compiled_config(optimiser)`)."""
         if optimiser is not self._optimiser:
             self._optimiser, self._config, self._noise = optimiser, compiled_config(optimiser), Noise(optimiser, self.n)
         return self._noise.draw(generator), self._config
+
+
+class CompiledStep:
+    """What a controller's compiled step keeps between calls: its robot's chain, the action's
+    buffer and its optimiser's inputs."""
+
+    def __init__(self, robot: Robot):
+        self.chain_arrays = chain_arrays(chain_of(robot))
+        self.best = np.empty(robot.nv)
+        self.optimiser_inputs = OptimiserInputs(robot.nv)
+
+
+def stacked_inputs(steps: list[CompiledStep], controllers: list) -> tuple[np.ndarray, np.ndarray]:
+    """(every controller's noise for this step, stacked (N, steps, particles, n); their shared
+    `compiled_config`), each drawn from its own generator as it would alone."""
+    inputs = [step.optimiser_inputs(c.optimiser, c.generator) for step, c in zip(steps, controllers)]
+    return np.stack([noise for noise, _ in inputs]), inputs[0][1]
 
 
 class Noise:

@@ -34,7 +34,7 @@ from mg_envs.robots import Robot
 from mg_policies.arm.experts import BoundLeaf, QuadraticLeaf
 from mg_policies.arm.reach import acceleration_box
 from mg_policies.cep import compiled, leaves
-from mg_policies.cep.compiled import CompiledStep, Noise, compiled_config
+from mg_policies.cep.compiled import CompiledStep, OptimiserInputs, stacked_inputs
 from mg_policies.cep.composition import ComposedEnergy
 from mg_policies.common.sampling import OptimiserConfig, optimise
 
@@ -251,8 +251,7 @@ def joint_accelerations(
     if not batchable:
         return np.array([c.joint_acceleration(*state) for c, *state in zip(controllers, qs, qdots, pucks, psis)])
     steps = [c._compiled for c in controllers]
-    inputs = [step.step.optimiser_inputs(c.optimiser, c.generator) for c, step in zip(controllers, steps)]
-    noises, config = np.stack([noise for noise, _ in inputs]), inputs[0][1]
+    noises, config = stacked_inputs([step.step for step in steps], controllers)
     attractors = np.array([attractor_point(puck, c.energies.attractor_height) for c, puck in zip(controllers, pucks)])
     bests = np.empty_like(qs)
     compiled.puck_steps(
@@ -289,8 +288,7 @@ class GuidingVelocityCEP:
         self.max_speed = float(max_speed)
         self.energies, self.optimiser = energies or PuckEnergies(), optimiser or OptimiserConfig(steps=3)
         self.generator = torch.Generator().manual_seed(seed)
-        self.reference = reference
-        self._compiled_inputs = None if reference else (Noise(self.optimiser, 3), compiled_config(self.optimiser))
+        self._compiled_inputs = None if reference else OptimiserInputs(3)
 
     def velocity(self, tip: np.ndarray, puck: np.ndarray) -> np.ndarray:
         """π_g's tip velocity (m/s) for the tip at `tip` and the puck at `puck`."""
@@ -301,10 +299,10 @@ class GuidingVelocityCEP:
         attraction = e.attractor_gain * (goal - tip)
         bound = np.full(3, self.max_speed)
         if self._compiled_inputs is not None:
-            noise, config = self._compiled_inputs
+            noise, config = self._compiled_inputs(self.optimiser, self.generator)
             best = np.empty(3)
-            compiled.optimise(_IDENTITY3, attraction, _ONES3, 3, direction, lower, 1, -bound, bound,
-                              noise.draw(self.generator), config, best)  # fmt: skip
+            compiled.optimise(_IDENTITY3, attraction, _ONES3, 3, direction, lower, 1, -bound, bound, noise, config,
+                              best)  # fmt: skip
             return best
         energy = ComposedEnergy(
             [QuadraticLeaf(np.eye(3), attraction, 1.0)],

@@ -18,7 +18,7 @@ import torch
 from mg_policies.arm.reach import ReachController, ReachPolicy, ReachProblem, reach_problem
 from mg_policies.arm.task_maps import arm_state, obstacle_pairs, orientation_error, pair_projection, sphere_reach
 from mg_policies.cep import compiled, leaves
-from mg_policies.cep.compiled import CompiledStep
+from mg_policies.cep.compiled import CompiledStep, stacked_inputs
 from mg_policies.cep.composition import ComposedEnergy
 from mg_policies.common.sampling import OptimiserConfig, optimise
 
@@ -193,8 +193,7 @@ def joint_accelerations(controllers: list[CEPReachController], qs: np.ndarray, q
     if not all(same(c) for c in controllers):
         return np.array([c.joint_acceleration(q, qdot) for c, q, qdot in zip(controllers, qs, qdots)])
     steps = [c._compiled for c in controllers]
-    inputs = [step.step.optimiser_inputs(c.optimiser, c.generator) for c, step in zip(controllers, steps)]
-    noises, config = np.stack([noise for noise, _ in inputs]), inputs[0][1]
+    noises, config = stacked_inputs([step.step for step in steps], controllers)
     bests = np.empty_like(qs)
     compiled.reach_steps(
         qs, qdots, noises, config, steps[0].step.chain_arrays, *steps[0].scene_arrays(),

@@ -58,6 +58,11 @@ class OptimiserConfig:
     smoothing: float = 0.1
     initial_std: float = 1.0
 
+    @property
+    def elite_count(self) -> int:
+        """M = ceil(elite_fraction N), at least 1: the particles CEM refits to."""
+        return max(1, int(-(-self.elite_fraction * self.particles // 1)))
+
     def __post_init__(self):
         if self.method not in METHODS:
             raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
@@ -80,9 +85,8 @@ def refit(particles: Array, key: Array, config: OptimiserConfig) -> tuple[Array,
     """Mean and standard deviation fitted to the particles (Eq. 4.17 or 4.18)."""
     xp = _namespace(key)
     if config.method == "cem":
-        elite_count = max(1, int(-(-config.elite_fraction * len(key) // 1)))
         order = np.argsort(-key, kind="stable") if xp is np else torch.argsort(-key, stable=True)
-        elite = particles[order[:elite_count]]  # stable: ties (-inf keys) by index, on either backend
+        elite = particles[order[: config.elite_count]]  # stable: ties (-inf keys) by index, on either backend
         return elite.mean(0), xp.std(elite, 0, correction=0)
     # the temperature acts on keys in units of their spread, so one beta suits every energy scale
     finite = xp.isfinite(key)

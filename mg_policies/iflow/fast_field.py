@@ -1,4 +1,4 @@
-"""`FastSE3Field`: one SE(3) velocity query of a fitted stable field in float64 numpy.
+"""`FastSE3Field`: one SE(3) velocity query of a fitted stable field in float64, compiled.
 
 A control loop asks the field for one pose at a time, where torch spends its time dispatching
 small operations (`mg bench iflow` times both). `FastSE3Field(field)` takes a snapshot of a `StableVectorField` on an
@@ -6,10 +6,12 @@ small operations (`mg bench iflow` times both). `FastSE3Field(field)` takes a sn
 every step, from `BoundedFlow._prepare`; the latent gain's network) and evaluates the same
 formulas for one pose: the chart's Log (`mg_envs.lie.numpy_fast.se3_log`), the flow's Euler
 steps with their Jacobian (Eqs. 3.24-3.26), x̂̇ = −k(z)·J⁻¹z (Eqs. 3.19, 3.22) and the chart's
-pullback to a world-aligned (ṫ, ω) through the right Jacobian. The velocities equal
-`field.double().velocity` to ~1e-12 (`tests/mg_policies/iflow/test_iflow_fast_field.py`, at
-1000 random poses). A snapshot does not follow later changes of the field's weights: take a
-new one after training.
+pullback to a world-aligned (ṫ, ω) through the right Jacobian. `velocity` runs them in one
+compiled call (`mg_policies.iflow.compiled_field`); `FastSE3Field(field, reference=True)`
+keeps the numpy path written here, the reference the compiled one is tested against. The
+velocities equal `field.double().velocity` to ~1e-12
+(`tests/mg_policies/iflow/test_iflow_fast_field.py`, at 1000 random poses). A snapshot does
+not follow later changes of the field's weights: take a new one after training.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import numpy as np
 import torch
 
 from mg_envs.lie.numpy_fast import se3_log, se3_right_jacobian
+from mg_policies.iflow import compiled_field
 from mg_policies.iflow.charts import SE3Chart
 from mg_policies.iflow.field import StableVectorField
 from mg_policies.iflow.flows import BoundedFlow
@@ -42,9 +45,10 @@ def _mlp(params: list[tuple[np.ndarray, np.ndarray]], x: np.ndarray) -> np.ndarr
 
 
 class FastSE3Field:
-    """`velocity(x, goal)` of a stable SE(3) field for one pose, in numpy (module docstring)."""
+    """`velocity(x, goal)` of a stable SE(3) field for one pose, compiled or (`reference`) in
+    numpy (module docstring)."""
 
-    def __init__(self, field: StableVectorField):
+    def __init__(self, field: StableVectorField, reference: bool = False):
         if not (isinstance(field, StableVectorField) and isinstance(field.chart, SE3Chart)):
             raise TypeError(f"FastSE3Field needs a StableVectorField on an SE3Chart, got {type(field).__name__}")
         flow = field.flow
@@ -67,6 +71,14 @@ class FastSE3Field:
         self.first_bias = [b_first + (W_first[:, 6] * t if flow.time_dependent else 0.0) for t in times]
         self.last_weight = scale * W_last
         self.last_bias = [scale * b_last - origin for origin in psi0]
+        self.reference = reference
+        self._compiled_arguments = (
+            self.first_weight, np.stack(self.first_bias), compiled_field.typed_layers([W for W, _ in self.hidden], 2),
+            compiled_field.typed_layers([b for _, b in self.hidden], 1), np.ascontiguousarray(self.last_weight),
+            np.stack(self.last_bias), self.chart_scale, self.ball, self.gain,
+            compiled_field.typed_layers([W for W, _ in self.speed or []], 2),
+            compiled_field.typed_layers([b for _, b in self.speed or []], 1),
+        )  # fmt: skip
 
     def _alpha(self, x_hat: np.ndarray) -> tuple[float, np.ndarray]:
         """α = α_pos·α_ori and its gradient (`_RigidChart.alpha_and_grad`), in float arithmetic
@@ -114,7 +126,9 @@ class FastSE3Field:
 
     def velocity(self, x: np.ndarray, goal: np.ndarray) -> np.ndarray:
         """(ṫ, ω) in world axes at the 4x4 pose x for the 4x4 goal (`StableVectorField.velocity`)."""
-        x, goal = np.asarray(x, dtype=float), np.asarray(goal, dtype=float)
+        x, goal = np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(goal, dtype=float)
+        if not self.reference:
+            return compiled_field.velocity(x, goal, *self._compiled_arguments)
         goal_inverse = np.eye(4)
         goal_inverse[:3, :3] = goal[:3, :3].T
         goal_inverse[:3, 3] = -goal[:3, :3].T @ goal[:3, 3]

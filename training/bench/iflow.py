@@ -5,9 +5,10 @@ uniformly in the chart's first cover (seeded), the field in float32 as the evals
 Models: `bounded` (the stable field through the bounded flow of a time-dependent ψ: on S² and
 SE(2) with 20 Euler steps as `mg eval lasa-s2` and `mg eval peg` fit it, on SE(3) the field of
 `mg eval pour`, 10 steps on its 1.5 m chart box), `coupling` (the stable field through an affine
-coupling INN), `mlp` (the unconstrained field) and, on SE(3), `bounded-numpy`: the same bounded
-field through `FastSE3Field`, one pose per call, float64, as `ArmFieldPolicy` queries it in
-`mg eval pour` (a batch is a loop over its poses; on other charts the model is skipped). Every (chart, model,
+coupling INN), `mlp` (the unconstrained field) and, on SE(3), `bounded-compiled`: the same
+bounded field through `FastSE3Field`, one pose per call, float64, as `ArmFieldPolicy` queries it
+in `mg eval pour`, and `bounded-numpy`: its numpy reference path (`reference=True`) (a batch is
+a loop over its poses; on other charts these two are skipped). Every (chart, model,
 batch) is timed in `rounds` turns of `calls` calls, the turns of the different settings
 interleaved so that a slow spell of the host hits them all (`median_us` is the median over the
 turns of the mean time per call). Weights are as built (seed 0): the cost does not depend on them.
@@ -29,14 +30,15 @@ from mg_policies.iflow.models import build_field
 from training.experiments import pour
 
 CHARTS = ("s2", "se2", "se3")
-MODELS = ("bounded", "bounded-numpy", "coupling", "mlp")
+MODELS = ("bounded", "bounded-compiled", "bounded-numpy", "coupling", "mlp")
+ONE_POSE_MODELS = {"bounded-compiled": False, "bounded-numpy": True}  # FastSE3Field's `reference`
 
 
 class _LoopedFastField:
     """`FastSE3Field` of the bounded SE(3) field, with `velocity` over a batch as a loop."""
 
-    def __init__(self, field: StableVectorField):
-        self.fast = FastSE3Field(field.double())
+    def __init__(self, field: StableVectorField, reference: bool):
+        self.fast = FastSE3Field(field.double(), reference=reference)
 
     def eval(self):
         return self
@@ -48,8 +50,8 @@ class _LoopedFastField:
 
 def build(chart_name: str, model: str):
     """The model's field (`mg_policies.iflow.models`) on the chart, or its `FastSE3Field` loop."""
-    if model == "bounded-numpy":
-        return _LoopedFastField(build(chart_name, "bounded"))
+    if model in ONE_POSE_MODELS:
+        return _LoopedFastField(build(chart_name, "bounded"), ONE_POSE_MODELS[model])
     if chart_name == "se3":  # as `mg eval pour` builds them
         return build_field(SE3Chart(half_extents=pour.SE3_HALF_EXTENTS), model, steps=pour.BOUNDED_STEPS)
     chart = {"s2": S2Chart, "se2": lambda: SE2Chart(half_extents=(1.5, 1.5))}[chart_name]()
@@ -72,7 +74,7 @@ def bench_iflow(charts, models, batches, threads: int = 1, calls: int = 50, roun
     """The rows of the module docstring."""
     previous = torch.get_num_threads()
     torch.set_num_threads(threads)
-    settings = [(c, m, b) for c in charts for m in models for b in batches if m != "bounded-numpy" or c == "se3"]
+    settings = [(c, m, b) for c in charts for m in models for b in batches if m not in ONE_POSE_MODELS or c == "se3"]
     fields = {(c, m): build(c, m).eval() for c, m, _ in settings}
     inputs = {(c, b): query_points(c, b) for c in charts for b in batches}
     samples: dict[tuple, list[float]] = {setting: [] for setting in settings}

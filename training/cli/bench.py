@@ -198,7 +198,9 @@ def add_bench_iflow(subparsers) -> None:
     """`mg bench iflow`."""
     iflow_bench = subparsers.add_parser("iflow", help="query speed of the stable vector fields per chart, model, batch")
     iflow_bench.add_argument("--charts", default="s2,se2,se3", help="s2, se2, se3 or all")
-    iflow_bench.add_argument("--models", default="all", help="bounded, coupling, mlp or all")
+    iflow_bench.add_argument(
+        "--models", default="all", help="bounded, bounded-compiled, bounded-numpy (SE(3) only), coupling, mlp or all"
+    )
     iflow_bench.add_argument("--batch", default="1,64", help="points per query (default 1,64)")
     iflow_bench.add_argument("--threads", type=positive_int, default=1, help="torch CPU threads (default 1)")
     iflow_bench.add_argument("--calls", type=positive_int, default=50, help="queries per timed turn (default 50)")

@@ -12,10 +12,13 @@ from mg_policies.iflow import BoundedFlow, CouplingFlow, SE2Chart, SE3Chart, Sta
 from mg_policies.iflow.fast_field import FastSE3Field
 
 
-def fitted_like(chart, steps: int, time_dependent: bool, seed: int = 3) -> StableVectorField:
+def fitted_like(
+    chart, steps: int, time_dependent: bool, seed: int = 3, depth: int = 2, speed_hidden: int = 64
+) -> StableVectorField:
     """A float64 field whose weights (the latent gain's zeroed last layer included) are moved off
     their initial values, as a fit would."""
-    field = StableVectorField(chart, BoundedFlow(chart, steps=steps, time_dependent=time_dependent, seed=seed))
+    flow = BoundedFlow(chart, steps=steps, time_dependent=time_dependent, depth=depth, seed=seed)
+    field = StableVectorField(chart, flow, speed_hidden=speed_hidden)
     generator = torch.Generator().manual_seed(seed)
     with torch.no_grad():
         for parameter in field.parameters():
@@ -41,6 +44,37 @@ def test_velocities_equal_the_torch_fields_at_1000_random_poses(chart, steps, ti
     found = np.stack([fast.velocity(pose, goal.numpy()) for pose in poses.numpy()])
     np.testing.assert_allclose(found, expected, rtol=0, atol=1e-9)
     assert np.abs(expected).max() > 0.1  # not a trivially small field
+
+
+@pytest.mark.parametrize(
+    ("chart", "steps", "depth", "speed_hidden"),
+    [
+        (SE3Chart(half_extents=(1.5, 1.5, 1.5)), 10, 2, 64),  # the field of `mg eval pour`
+        (SE3Chart(radius=1.0), 20, 1, 0),  # no hidden-to-hidden layer, no latent gain network
+        (SE3Chart(half_extents=(0.4, 0.5, 0.6)), 5, 3, 16),
+    ],
+)
+def test_the_compiled_query_equals_the_numpy_reference_to_rounding(chart, steps, depth, speed_hidden):
+    """The compiled path differs from numpy's in its tanh (numpy's own SIMD kernel against the C
+    library's, one ulp apart) and the Jacobian's summation order (forward against backward):
+    rounding only."""
+    field = fitted_like(chart, steps, True, depth=depth, speed_hidden=speed_hidden)
+    generator = torch.Generator().manual_seed(5)
+    poses, goals = se3.random((1000,), generator, scale=0.5).numpy(), se3.random((1000,), generator, scale=0.5).numpy()
+    compiled, reference = FastSE3Field(field), FastSE3Field(field, reference=True)
+    found = np.stack([compiled.velocity(pose, goal) for pose, goal in zip(poses, goals)])
+    expected = np.stack([reference.velocity(pose, goal) for pose, goal in zip(poses, goals)])
+    np.testing.assert_allclose(found, expected, rtol=0, atol=1e-13 * np.abs(expected).max())
+    assert np.abs(expected).max() > 0.1
+
+
+def test_the_compiled_query_is_zero_on_the_excluded_set_and_takes_views():
+    field = FastSE3Field(fitted_like(SE3Chart(radius=1.0), 5, False))
+    half_turn = se3.exp(torch.tensor([0.1, 0.0, 0.0, 0.0, 0.0, math.pi], dtype=torch.float64)).numpy()
+    np.testing.assert_array_equal(field.velocity(half_turn, np.eye(4)), np.zeros(6))
+    poses = se3.random((2,), torch.Generator().manual_seed(0), scale=0.5).numpy()
+    transposed = np.ascontiguousarray(poses[0].T).T  # a Fortran-ordered view of the same pose
+    np.testing.assert_array_equal(field.velocity(transposed, poses[1]), field.velocity(poses[0], poses[1]))
 
 
 def test_numpy_lie_functions_equal_torchs_near_zero_and_near_pi():

@@ -12,6 +12,10 @@ from mg_envs.task import register_tasks
 if "MUJOCO_GL" not in os.environ and "DISPLAY" not in os.environ:
     os.environ["MUJOCO_GL"] = "egl"
 
+from mg_envs.core.mujoco_warnings import route_mujoco_warnings  # noqa: E402  (after MUJOCO_GL)
+
+route_mujoco_warnings()
+
 TASK_MODULES = (
     "mg_envs.cage_reach.task",
     "mg_envs.puck_hit.task",

@@ -13,6 +13,11 @@ from pathlib import Path
 
 from mg_envs.errors import UsageError
 
+TRUST_HELP = (
+    "read the run's SB3 files with SB3's own loader, which unpickles code from model.zip and "
+    "replay_buffer.pkl: only for a folder you wrote yourself (by default mg reads the weights only)"
+)
+
 
 def _number(text: str, kind: type, lowest: float, what: str):
     """`kind(text)` if it is >= `lowest`, else an argparse error saying what is expected."""
@@ -91,6 +96,8 @@ def make_env(env_id: str, **kwargs):
     import gymnasium as gym
 
     registered_env_ids([env_id])
+    if not isinstance(kwargs.get("render_mode", ""), str | None):  # gymnasium.make itself fails on it
+        raise UsageError(f"cannot make {env_id} with {kwargs}: render_mode must be a string or None")
     try:
         return gym.make(env_id, **kwargs)
     except (TypeError, ValueError) as error:

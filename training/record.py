@@ -19,6 +19,7 @@ from tqdm import tqdm
 
 from mg_envs.errors import UsageError
 from training.arguments import make_env
+from training.output_paths import check_file, write_atomically
 from training.policies import policy_path
 
 
@@ -58,15 +59,15 @@ def record_episode(
 
 
 def write_gif(frames: list[np.ndarray], path: Path, seconds_per_frame: float) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    iio.imwrite(path, np.stack(frames), duration=1000 * seconds_per_frame, loop=0)
+    gif = np.stack(frames)
+    write_atomically(path, lambda temporary: iio.imwrite(temporary, gif, duration=1000 * seconds_per_frame, loop=0))
 
 
 def write_strip(frames: list[np.ndarray], path: Path, count: int = 4) -> None:
     """`count` frames evenly spread over the episode, side by side."""
     picks = np.linspace(0, len(frames) - 1, count).round().astype(int)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    iio.imwrite(path, np.concatenate([frames[i] for i in picks], axis=1))
+    strip = np.concatenate([frames[i] for i in picks], axis=1)
+    write_atomically(path, lambda temporary: iio.imwrite(temporary, strip))
 
 
 def record(
@@ -86,6 +87,11 @@ def record(
 
     if out.suffix.lower() != ".gif":
         raise UsageError(f"--out must name a .gif file (the PNG strip goes beside it), got {str(out)!r}")
+    check_file(out, "--out")
+    check_file(out.with_suffix(".png"), "--out's PNG strip")
+    clash = sorted({"render_mode", "width", "height"} & set(env_kwargs or {}))
+    if clash:
+        raise UsageError(f"--env-kwargs sets {clash}, which mg record sets itself (rgb_array, --size)")
     factory = resolve_policy(policy_path(env_id, policy))
     env = make_env(env_id, render_mode="rgb_array", width=size, height=size, **(env_kwargs or {}))
     try:

@@ -11,6 +11,8 @@ import subprocess
 from pathlib import Path
 from typing import Any
 
+from training.output_paths import write_atomically
+
 
 def git_revision() -> str | None:
     """The current commit (with '-dirty' if the tree has changes), or None outside git."""
@@ -53,7 +55,6 @@ def report(experiment: str, rows: list[dict[str, Any]], meta: dict[str, Any], js
     """Print the table and, given a path, write the JSON document."""
     print(format_table(rows))
     if json_path:
-        path = Path(json_path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps({"experiment": experiment, "rows": rows, "meta": meta}, indent=1) + "\n")
-        print(f"wrote {path}")
+        text = json.dumps({"experiment": experiment, "rows": rows, "meta": meta}, indent=1) + "\n"
+        write_atomically(json_path, lambda temporary: temporary.write_text(text))
+        print(f"wrote {json_path}")

@@ -50,6 +50,7 @@ from tqdm import tqdm
 
 from mg_envs.errors import UsageError
 from training.arguments import positive_int, seed_int
+from training.output_paths import add_json_option
 
 BACKENDS = ("process", "ray")
 RESULT_KEYS = ("seed", "success", "steps", "time_to_goal_s", "return")
@@ -377,7 +378,7 @@ def _add_job_options(group, seed: int, seed_help: str, unit: str) -> None:
         "--backend", choices=BACKENDS, default=None, help="process pool or Ray (default process; ray with --address)"
     )
     group.add_argument("--address", default=None, help="Ray cluster address (e.g. auto or ray://host:10001)")
-    group.add_argument("--json", default=None, metavar="PATH", help="write the result document here")
+    add_json_option(group)
 
 
 def runner_kwargs(args: argparse.Namespace) -> dict[str, Any]:

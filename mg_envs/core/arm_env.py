@@ -117,6 +117,9 @@ class ArmEnv(gym.Env):
         self.control_dt = float(control_dt)
         self.substeps = int(round(substeps))
         self.n_arm = len(robot.arm_joint_names)
+        if np.asarray(max_joint_acceleration).dtype.kind not in "iuf":  # not a string, a bool, an object
+            expected = f"a number or {self.n_arm} numbers"
+            raise ValueError(f"max_joint_acceleration must be {expected}, got {max_joint_acceleration!r}")
         self.max_joint_acceleration = np.broadcast_to(np.asarray(max_joint_acceleration, float), (self.n_arm,)).copy()
         if not np.all((self.max_joint_acceleration > 0) & np.isfinite(self.max_joint_acceleration)):
             raise ValueError(f"max_joint_acceleration must be positive and finite, got {max_joint_acceleration}")

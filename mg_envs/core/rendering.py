@@ -14,13 +14,15 @@ import sys
 import mujoco
 import numpy as np
 
+from mg_envs.core.validation import integer
+
 DEFAULT_CAMERA = {"lookat": (0.35, 0.05, 0.35), "distance": 1.9, "azimuth": 200.0, "elevation": -32.0}
 
 
 def check_render_mode(render_mode: str | None, render_modes: list[str]) -> None:
     """Reject an unknown render mode, and `human` where no window can open: on Linux without
     `DISPLAY` or `WAYLAND_DISPLAY` MuJoCo's viewer would end the whole Python process."""
-    if render_mode is not None and render_mode not in render_modes:
+    if render_mode is not None and (not isinstance(render_mode, str) or render_mode not in render_modes):
         raise ValueError(f"render_mode must be one of {render_modes}, got {render_mode!r}")
     headless = sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
     if render_mode == "human" and headless:
@@ -31,9 +33,10 @@ def check_render_mode(render_mode: str | None, render_modes: list[str]) -> None:
 
 
 def check_image_size(width: int, height: int, max_width: int | None = None, max_height: int | None = None) -> None:
-    """Reject image sizes below one pixel or beyond the model's offscreen buffer."""
-    if int(width) < 1 or int(height) < 1:
-        raise ValueError(f"width and height must be at least 1 pixel, got {width} x {height}")
+    """Reject image sizes that are not whole numbers of pixels >= 1 (by name), or beyond the
+    model's offscreen buffer."""
+    integer("width", width, 1)
+    integer("height", height, 1)
     if max_width is not None and (width > max_width or height > max_height):
         raise ValueError(f"width x height {width} x {height} exceeds the offscreen buffer {max_width} x {max_height}")
 

@@ -14,21 +14,29 @@ import numpy as np
 import torch
 
 from mg_envs.core.rendering import SceneRenderer, check_image_size, check_render_mode
-from mg_envs.core.validation import validated_action
+from mg_envs.core.validation import integer, validated_action
 from mg_envs.grasp_mug.family import RANGES, mug_family, split
 from mg_envs.grasp_mug.grasp_check import CLOSE_S, HOLD_S, LIFT_S, SHAKE_S, GraspChecker
 from mg_envs.grasp_mug.mug import HANDLE_STYLES, MugShape
 from mg_envs.lie import so3
 
+MAX_FAMILY_SIZE = 10_000  # mugs drawn when the env is made: 10,000 take a few seconds
 REACH = 0.25  # m
 MUG_SETS = ("train", "held-out", "all")
 CAMERA = {"lookat": (0.0, 0.0, 0.06), "distance": 0.55, "azimuth": 135.0, "elevation": -25.0}
 
 
+def checked_family(family_size: int, family_seed: int) -> list[MugShape]:
+    """`mug_family(family_size, family_seed)`, its arguments checked by name: a family is at
+    most `MAX_FAMILY_SIZE` mugs (drawn when the env is made; a larger one would take minutes)."""
+    size = integer("family_size", family_size, 1, MAX_FAMILY_SIZE)
+    return mug_family(size, integer("family_seed", family_seed))
+
+
 def mug_set(family: list[MugShape], mugs: str) -> list[int]:
     """The indices of a family's `mugs`: "train", "held-out" or "all"; ValueError for another
     name or a set the family leaves empty."""
-    if mugs not in MUG_SETS:
+    if not isinstance(mugs, str) or mugs not in MUG_SETS:
         raise ValueError(f"mugs must be one of {MUG_SETS}, got {mugs!r}")
     training, held_out = split(family)
     indices = {"train": training, "held-out": held_out, "all": list(range(len(family)))}[mugs]
@@ -140,7 +148,7 @@ class GraspMugEnv(gym.Env):
         width: int = 480,
         height: int = 480,
     ):
-        family = mug_family(family_size, family_seed)
+        family = checked_family(family_size, family_seed)
         indices = mug_set(family, mugs)
         check_render_mode(render_mode, self.metadata["render_modes"])
         check_image_size(width, height)
@@ -151,7 +159,7 @@ class GraspMugEnv(gym.Env):
         self.observation_space = gym.spaces.Box(low, high, dtype=np.float64)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(6,), dtype=np.float32)
         self._checkers: dict[int, GraspChecker] = {}
-        self._renderers: dict[int, SceneRenderer] = {}
+        self._renderer: tuple[int, SceneRenderer] | None = None  # (mug index, its renderer)
         self.mug_index = indices[0]
 
     @property
@@ -187,16 +195,17 @@ class GraspMugEnv(gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to the constructor")
             return None
-        if self.mug_index not in self._renderers:
-            model = self.checker.model
-            self._renderers[self.mug_index] = SceneRenderer(model, self.width, self.height, self.render_mode, CAMERA)
+        if self._renderer is None or self._renderer[0] != self.mug_index:
+            self.close()  # one renderer (~100 MB of GL buffers) at a time, for the current mug's model
+            renderer = SceneRenderer(self.checker.model, self.width, self.height, self.render_mode, CAMERA)
+            self._renderer = (self.mug_index, renderer)
         mujoco.mj_forward(self.checker.model, self.checker.data)
-        return self._renderers[self.mug_index].render(self.checker.data)
+        return self._renderer[1].render(self.checker.data)
 
     def close(self):
-        for renderer in self._renderers.values():
-            renderer.close()
-        self._renderers = {}
+        if self._renderer is not None:
+            self._renderer[1].close()
+        self._renderer = None
 
     def __getstate__(self):
-        return {**self.__dict__, "_renderers": {}}
+        return {**self.__dict__, "_renderer": None}

@@ -19,8 +19,7 @@ from mg_envs.core.arm_env import ArmEnv
 from mg_envs.core.rendering import check_image_size, check_render_mode
 from mg_envs.core.scene import geom_ids
 from mg_envs.core.validation import validated_action
-from mg_envs.grasp_mug.env import mug_feature_bounds, mug_features, mug_set
-from mg_envs.grasp_mug.family import mug_family
+from mg_envs.grasp_mug.env import checked_family, mug_feature_bounds, mug_features, mug_set
 from mg_envs.grasp_mug.mug import MugShape
 from mg_envs.pick_clutter.scene import LEVELS, MUG_REGION, Layout, pick_scene, sample_layout
 from mg_envs.robots import load_robot
@@ -150,9 +149,9 @@ class PickClutterEnv(ArmEnv):
         width: int = 480,
         height: int = 480,
     ):
-        if level not in LEVELS:
+        if not isinstance(level, str) or level not in LEVELS:
             raise ValueError(f"level must be one of {tuple(LEVELS)}, got {level!r}")
-        self.family = mug_family(family_size, family_seed)
+        self.family = checked_family(family_size, family_seed)
         self.mug_indices = mug_set(self.family, mugs)
         check_render_mode(render_mode, self.metadata["render_modes"])
         check_image_size(width, height)
@@ -162,6 +161,7 @@ class PickClutterEnv(ArmEnv):
         self.layout = sample_layout(np.random.default_rng(0), level, self.mug_indices, self.family, self.robot)
         self._load_layout(self.layout)
         self.step_frames: list[np.ndarray] = []
+        self._picked = False  # True after the episode's one step, until the next reset
 
     @property
     def mug(self) -> MugShape:
@@ -210,6 +210,7 @@ class PickClutterEnv(ArmEnv):
         self.reset_model()
         self._forward()
         self.step_frames = []
+        self._picked = False
         return self._get_obs(), self._reset_info()
 
     def _get_obs(self) -> np.ndarray:
@@ -224,7 +225,10 @@ class PickClutterEnv(ArmEnv):
         return {"mug_index": self.layout.mug_index, "level": self.level}
 
     def step(self, action):
+        if self._picked:  # the state is the pick's end: a second pick would start from the lifted mug
+            raise gym.error.ResetNeeded("the episode's one pick is done: call env.reset() before env.step()")
         action = validated_action(action, self.action_space.shape)
+        self._picked = True
         waypoints = action_to_waypoints(action, self.joint_low, self.joint_high)
         start = np.asarray(self.layout.start)
         self.step_frames = [self.render()] if self.render_mode else []

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from mg_envs.core.validation import finite_number, positive_number
 from mg_envs.puck_hit import scene
 from mg_envs.robots import Robot
 from mg_policies.arm.experts import BoundLeaf, QuadraticLeaf
@@ -69,6 +70,12 @@ class PuckEnergies:
     attractor_height: float = 0.03
     velocity_metric: float = 0.0005
     table_margin: float = 0.005
+
+    def __post_init__(self):
+        for name in ("horizon", "tracking_metric", "attractor_metric", "attractor_alpha"):
+            positive_number(name, getattr(self, name))
+        for name in ("attractor_height", "velocity_metric", "table_margin"):
+            finite_number(name, getattr(self, name), 0.0)
 
     @property
     def attractor_gain(self) -> float:

@@ -26,6 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from mg_envs.core.validation import integer
+
 Array = np.ndarray | torch.Tensor
 ScoreFn = Callable[[Array], tuple[Array, Array]]
 METHODS = ("cem", "rwr")
@@ -66,8 +68,8 @@ class OptimiserConfig:
     def __post_init__(self):
         if self.method not in METHODS:
             raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
-        if self.particles < 1 or self.steps < 1:
-            raise ValueError(f"particles and steps must be >= 1, got {self.particles} and {self.steps}")
+        integer("particles", self.particles, 1)
+        integer("steps", self.steps, 1)
         if not 0 < self.elite_fraction <= 1 or not 0 <= self.smoothing < 1:
             raise ValueError("elite_fraction must be in (0, 1] and smoothing in [0, 1)")
 

@@ -13,7 +13,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from mg_policies.common.checkpoints import load_payload, save_payload
+from mg_policies.common.checkpoints import build_from_payload, save_payload
 from mg_policies.grasp.model import GraspDiF
 
 KIND = "grasp-dif"
@@ -29,10 +29,13 @@ def save_grasp_dif(path: str | Path, model: GraspDiF, info: dict[str, Any], trai
 
 def load_grasp_dif(path: str | Path) -> tuple[GraspDiF, dict[str, Any], dict | None]:
     """(the model in eval mode, its info, the trainer's state or None) from a checkpoint."""
-    payload = load_payload(path, KIND)
-    model = GraspDiF(**payload["config"])
-    model.load_state_dict(payload["state_dict"])
-    return model.eval(), payload["info"], payload.get("trainer")
+
+    def build(payload: dict[str, Any]) -> tuple[GraspDiF, dict[str, Any], dict | None]:
+        model = GraspDiF(**payload["config"])
+        model.load_state_dict(payload["state_dict"])
+        return model.eval(), dict(payload["info"]), payload.get("trainer")
+
+    return build_from_payload(path, KIND, build)
 
 
 def shipped_checkpoint() -> Path:

@@ -41,7 +41,7 @@ import torch
 
 from mg_envs.core.osc import OperationalSpaceController
 from mg_envs.lie.euler import matrix_to_rpy, rpy_to_matrix
-from mg_policies.iflow.charts import SE3Chart
+from mg_policies.iflow.charts import EuclideanChart, SE2Chart, SE3Chart
 from mg_policies.iflow.fast_field import FastSE3Field
 from mg_policies.iflow.field import StableVectorField
 from mg_policies.iflow.flows import BoundedFlow
@@ -78,6 +78,7 @@ class ArmFieldPolicy:
         self.flange_from_tip = None if tip_offset is None else np.linalg.inv(tip_offset)  # for the IK targets
         if space == "euler" and inner.goal_pose.shape != (4, 4):
             raise ValueError(f"the Euler-angle space needs an SE(3) goal pose, got shape {inner.goal_pose.shape}")
+        _check_chart(field, space, inner)
         if space == "task":
             task = OSC_TASKS[tuple(inner.goal_pose.shape)]
             self.osc = OperationalSpaceController(
@@ -140,6 +141,24 @@ class ArmFieldPolicy:
         """The action for the policy's own env now, towards `goal` (default the env's): it reads
         the state (the pose and joints the observation holds) from the env, at full precision."""
         return self.actions([self.env], goal)[0]
+
+
+def _check_chart(field: torch.nn.Module, space: str, inner) -> None:
+    """ValueError unless the field's chart is the one `space` of the env moves on: SE(2) or
+    SE(3) as its goal pose, Rⁿ of its arm joints (joint space) or of the pose's 6 Euler
+    coordinates."""
+    chart = getattr(field, "chart", None)
+    if space == "task":
+        expected = {(3, 3): SE2Chart, (4, 4): SE3Chart}[tuple(inner.goal_pose.shape)]
+        fits = isinstance(chart, expected)
+        needed = expected.__name__
+    else:
+        dim = inner.n_arm if space == "joint" else 6
+        fits = isinstance(chart, EuclideanChart) and chart.dim == dim
+        needed = f"EuclideanChart of {dim} dimensions"
+    if not fits:
+        found = type(chart).__name__ + (f" of {chart.dim} dimensions" if isinstance(chart, EuclideanChart) else "")
+        raise ValueError(f"the field is on a {found}; this env's {space} space needs a {needed}")
 
 
 def _within_speed_limits(twists: np.ndarray, linear: float, angular: float) -> np.ndarray:

@@ -24,6 +24,7 @@ import numpy as np
 import torch
 
 from mg_envs.lie import s2
+from mg_policies.iflow.charts import S2Chart
 
 VelocityFn = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]
 
@@ -84,4 +85,7 @@ def field_policy(env: gym.Env, seed: int, checkpoint: str | None = None) -> Fiel
     from mg_policies.iflow.training import load_checkpoint
 
     field, _ = load_checkpoint(checkpoint)
+    if not isinstance(getattr(field, "chart", None), S2Chart):
+        found = type(getattr(field, "chart", None)).__name__
+        raise ValueError(f"{checkpoint} holds a field on a {found}; the S² env needs one on S2Chart")
     return FieldPolicy(field.velocity, env, dtype=next(field.parameters()).dtype)

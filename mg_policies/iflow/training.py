@@ -29,7 +29,7 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from mg_policies.common.checkpoints import load_payload, plain_data, save_payload
+from mg_policies.common.checkpoints import build_from_payload, plain_data, save_payload
 from mg_policies.iflow.charts import Chart, chart_from_config
 from mg_policies.iflow.field import MLPVectorField, StableVectorField
 from mg_policies.iflow.flows import flow_from_config
@@ -240,7 +240,12 @@ def save_checkpoint(path: str | Path, field: StableVectorField | MLPVectorField,
 
 def load_checkpoint(path: str | Path) -> tuple[StableVectorField | MLPVectorField, dict]:
     """(field, config) from a ``save_checkpoint`` file, loaded with ``weights_only=True``."""
-    payload = load_payload(path, CHECKPOINT_KIND)
-    field = field_from_config(payload["field"]).to(getattr(torch, payload["dtype"]))
-    field.load_state_dict(payload["state_dict"])
-    return field, payload["config"]
+
+    def build(payload: dict) -> tuple[StableVectorField | MLPVectorField, dict]:
+        if payload["dtype"] not in ("float32", "float64"):
+            raise ValueError(f"dtype {payload['dtype']!r} is not float32 or float64")
+        field = field_from_config(payload["field"]).to(getattr(torch, payload["dtype"]))
+        field.load_state_dict(payload["state_dict"])
+        return field, dict(payload["config"])
+
+    return build_from_payload(path, CHECKPOINT_KIND, build)

@@ -16,6 +16,7 @@ import math
 import gymnasium as gym
 import numpy as np
 
+from mg_envs.core.validation import finite_number, integer, positive_number
 from mg_policies.arm.reach import ReachPolicy, reach_problem
 from mg_policies.cep.reach import CEPReachController, joint_accelerations
 from mg_policies.common.macro_step import MacroStepWrapper
@@ -62,12 +63,10 @@ class CEPAction(MacroStepWrapper):
             raise TypeError(f"CEPAction needs a CageReach env (scene, robot, goal); got {type(inner).__name__}")
         if not isinstance(env.action_space, gym.spaces.Box) or env.action_space.shape != (inner.robot.nv,):
             raise TypeError(f"CEPAction needs a Box action space of joint accelerations, got {env.action_space}")
-        if offset_range <= 0 or max_metric_scale < 1:
-            raise ValueError("offset_range > 0 and max_metric_scale >= 1 are required")
-        self.offset_range = offset_range
-        self.log_metric_range = math.log(max_metric_scale)
+        self.offset_range = positive_number("offset_range", offset_range)
+        self.log_metric_range = math.log(finite_number("max_metric_scale", max_metric_scale, 1.0))
         self.optimiser = OptimiserConfig(particles=particles, steps=steps, method=method)
-        self.seed = seed
+        self.seed = integer("seed", seed)
         self.controller: CEPReachController | None = None
 
     def on_reset(self, seed: int | None) -> None:

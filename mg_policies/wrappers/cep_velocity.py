@@ -15,6 +15,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
+from mg_envs.core.validation import integer, positive_number
 from mg_policies.cep.puck import PuckCEPController, PuckEnergies, joint_accelerations
 from mg_policies.common.macro_step import MacroStepWrapper
 from mg_policies.common.sampling import OptimiserConfig
@@ -53,10 +54,9 @@ class CEPVelocity(MacroStepWrapper):
         spec = dict(max_speed=max_speed, particles=particles, steps=steps, method=method, energies=energies, seed=seed)
         super().__init__(env, gym.spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32), inner_steps, spec)
         require_puck_env(env, "CEPVelocity")
-        if not max_speed > 0:
-            raise ValueError(f"max_speed must be > 0, got {max_speed}")
+        self.max_speed = positive_number("max_speed", max_speed)
+        integer("seed", seed)
         inner = env.unwrapped
-        self.max_speed = float(max_speed)
         self.controller = PuckCEPController(
             inner.robot,
             inner.tip_offset,

@@ -19,6 +19,7 @@ import gymnasium as gym
 import numpy as np
 
 from mg_envs.core.osc import OperationalSpaceController, OSCGains
+from mg_envs.core.validation import positive_number
 from mg_policies.common.macro_step import MacroStepWrapper
 
 
@@ -44,9 +45,8 @@ class DirectOSC(MacroStepWrapper):
             raise TypeError(f"DirectOSC needs an arm env with joint-acceleration control, got {type(inner).__name__}")
         if env.action_space.shape != (len(inner.robot.arm_joint_names),):
             raise TypeError(f"DirectOSC needs an action of the arm's joint accelerations, got {env.action_space}")
-        if not (max_speed > 0 and tracking_gain > 0):
-            raise ValueError(f"need max_speed > 0 and tracking_gain > 0, got {max_speed}, {tracking_gain}")
-        self.max_speed = float(max_speed)
+        self.max_speed = positive_number("max_speed", max_speed)
+        positive_number("tracking_gain", tracking_gain)
         self.gains = OSCGains(tracking_gain=tracking_gain)
         self.osc: OperationalSpaceController | None = None
         self.velocity = np.zeros(3)

@@ -21,12 +21,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, replace
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import torch
 
-from mg_envs.core.validation import validated_action
+from mg_envs.core.validation import integer, validated_action
 from mg_envs.pick_clutter.env import waypoints_to_action
 from mg_policies.grasp.checkpoint import load_grasp_dif, shipped_checkpoint
 from mg_policies.pick.costs import CostWeights
@@ -70,8 +71,11 @@ class GraspCost(gym.Wrapper, gym.utils.RecordConstructorArgs):
         inner = env.unwrapped
         if not (hasattr(inner, "layout") and hasattr(inner, "joint_low")):
             raise TypeError(f"GraspCost needs a mg/PickClutter-v0 env, got {type(inner).__name__}")
-        if particles < 1:
-            raise ValueError(f"particles must be >= 1, got {particles}")
+        particles, seed = integer("particles", particles, 1), integer("seed", seed)
+        if checkpoint is not None and not Path(checkpoint).is_file():
+            raise FileNotFoundError(
+                f"checkpoint {checkpoint!r}: no such file (an SE(3)-DiF checkpoint, mg train grasp-dif)"
+            )
         model, info, _ = load_grasp_dif(checkpoint or shipped_checkpoint())
         self.planner = PickPlanner("joint-dif", particles, model, info["training_mugs"], seed=seed)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(6,), dtype=np.float32)

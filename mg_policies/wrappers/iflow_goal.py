@@ -34,6 +34,7 @@ from mg_policies.iflow.policy import field_policy
 
 OBS_KEYS = ("observation", "achieved_goal", "desired_goal")
 POSE_GROUPS = {(3, 3): (se2, 2), (4, 4): (se3, 3)}  # group and translation dimension by pose shape
+GROUPS_BY_NAME = {group.__name__: group for group, _ in POSE_GROUPS.values()}
 
 
 def _check_sphere_spaces(env: gym.Env) -> None:
@@ -89,7 +90,8 @@ class IFlowGoal(MacroStepWrapper):
                     "IFlowGoal moves a goal pose: it needs a field on the end effector's pose (space 'task'), "
                     f"not {self.policy.space!r}"
                 )
-            self.group, translation_dim = POSE_GROUPS[tuple(env.unwrapped.goal_pose.shape)]
+            group, translation_dim = POSE_GROUPS[tuple(env.unwrapped.goal_pose.shape)]
+            self.group_name = group.__name__  # a name, not the module: the wrapper pickles
             dim = self.policy.field.chart.dim
             self.scale = np.r_[[max_offset] * translation_dim, [max_angle] * (dim - translation_dim)]
         else:
@@ -111,7 +113,7 @@ class IFlowGoal(MacroStepWrapper):
         u = torch.from_numpy(np.clip(np.asarray(action, dtype=float), -1.0, 1.0) * self.scale)
         goal = torch.from_numpy(np.asarray(goal, dtype=float))
         if self.on_arm:
-            return (goal @ self.group.exp(u)).numpy()
+            return (goal @ GROUPS_BY_NAME[self.group_name].exp(u)).numpy()
         offset = s2.exp_coords(goal, u).numpy()
         return offset / np.linalg.norm(offset)
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
+from mg_envs.core.validation import integer
 from mg_policies.cep.puck import GuidingVelocityCEP, PuckEnergies
 from mg_policies.common.sampling import OptimiserConfig
 from mg_policies.wrappers.cep_velocity import require_puck_env
@@ -44,6 +45,7 @@ class ResidualOSC(DirectOSC):
         seed: int = 0,
     ):
         require_puck_env(env, "ResidualOSC")
+        integer("seed", seed)
         guide = dict(particles=particles, steps=steps, method=method, energies=energies, seed=seed)
         self._init_tracking(env, inner_steps, max_speed, tracking_gain, guide)
         self.guide = GuidingVelocityCEP(

@@ -142,12 +142,17 @@ def test_same_seed_gives_identical_rollouts(env_id):
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_pickled_env_continues_identically(env_id):
     env = gym.make(env_id)
-    rollout(env, seed=3, steps=5)
+    *_, (_, _, terminated, truncated) = rollout(env, seed=3, steps=5)
+    if terminated or truncated:  # a one-step env: pickled at the start of its next episode
+        env.reset(seed=4)
     clone = pickle.loads(pickle.dumps(env))
     env.action_space.seed(11)
     actions = [env.action_space.sample() for _ in range(10)]
-    for action in actions:
-        assert_same_trace([env.step(action)[:4]], [clone.step(action)[:4]])
+    for i, action in enumerate(actions):
+        step, clone_step = env.step(action), clone.step(action)
+        assert_same_trace([step[:4]], [clone_step[:4]])
+        if step[2] or step[3]:  # an episode's end (every step of a one-step env): both start the next one
+            assert_same_trace([env.reset(seed=20 + i)[0]], [clone.reset(seed=20 + i)[0]])
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)

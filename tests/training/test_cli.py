@@ -43,6 +43,15 @@ def test_bench_env_rows(tmp_path):
         assert 5 * row["agent_steps_per_s"] < row["env_steps_per_s"] <= 10 * row["agent_steps_per_s"] * 1.0001
 
 
+def test_bench_env_names_the_wrappers_it_skips_and_counts_a_one_step_envs_physics(tmp_path, capsys):
+    main(["bench", "env", "--envs", "mg/SE2Peg-v0", "mg/GraspMug-v0", "--steps", "2", "--wrappers", "iflow-goal",
+          "--json", str(tmp_path / "env.json")])  # fmt: skip
+    assert "skipped iflow-goal on mg/SE2Peg-v0: the arm's field policy needs a checkpoint" in capsys.readouterr().out
+    by_env = {row["env"]: row for row in read(tmp_path / "env.json")}
+    assert by_env["mg/SE2Peg-v0"]["mj_steps_per_env_step"] == 5
+    assert 100 <= by_env["mg/GraspMug-v0"]["mj_steps_per_env_step"] <= 1500  # a grasp test: close, lift, shake, hold
+
+
 def test_eval_cage_rows_and_plot(tmp_path):
     path = tmp_path / "cage.json"
     main(["eval", "cage", "--methods", "cep", "--scenes", "one_obstacle", "--episodes", "1", "--json", str(path)])

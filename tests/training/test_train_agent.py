@@ -49,9 +49,9 @@ def test_sac_resumes_a_run_with_its_model_and_replay_buffer(tmp_path):
     assert int(progress[-1]["episodes"]) == 0 and int(rows_of(out / "progress.csv")[0]["episodes"]) == 0
     from stable_baselines3 import SAC
 
-    model = SAC.load(out / "model.zip")
-    model.load_replay_buffer(out / "replay_buffer.pkl")
-    assert model.num_timesteps == 450 and model.replay_buffer.size() == 450
+    assert SAC.load(out / "model.zip").num_timesteps == 450
+    with np.load(out / "replay_buffer.npz") as buffer:
+        assert int(buffer["pos"]) == 450 and buffer["actions"].shape[0] == 450
 
 
 @pytest.mark.slow  # end to end, tens of seconds: .ci/run's second pass
@@ -183,3 +183,47 @@ def test_batched_vectorization_needs_a_structured_policy(tmp_path, capsys):
               "--timesteps", "600", "--out", str(out)])  # fmt: skip
     assert exit_info.value.code == 2 and "--vectorization batched" in capsys.readouterr().err
     assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("hyperparameters", "algo", "message"),
+    [
+        ('{"learning_rate": "x"}', "ppo", "learning_rate must be a finite number > 0, got 'x'"),
+        ('{"n_steps": 0}', "ppo", "n_steps must be an integer >= 2, got 0"),
+        ('{"gamma": "x"}', "sac", "gamma must be a number in (0, 1], got 'x'"),
+        ('{"batch_size": 2.5}', "td3", "batch_size must be an integer >= 1, got 2.5"),
+        ('{"ent_coef": -1}', "sac", "ent_coef must be a number >= 0 or 'auto'"),
+        ('{"n_stepz": 5}', "ppo", "bad --hyperparameters for ppo: "),  # SB3's own check, on a dry build
+        ('{"n_stepz": 5}', "torchrl-ppo", "unknown ['n_stepz']"),
+    ],
+)
+def test_bad_hyperparameters_are_refused_before_the_run_folder_exists(tmp_path, capsys, hyperparameters, algo, message):
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit) as exit_info:
+        main(["train", "mg/PuckHit-v0", "--algo", algo, "--hyperparameters", hyperparameters, "--timesteps", "10",
+              "--out", str(out)])  # fmt: skip
+    assert exit_info.value.code == 2 and message in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_ctrl_c_keeps_the_partial_epoch_and_a_resume_records_its_budget(tmp_path, monkeypatch, capsys):
+    out = tmp_path / "run"
+    command = ["train", "mg/PuckHit-v0", "--algo", "ppo", "--hyperparameters", '{"n_steps": 30, "batch_size": 30}',
+               "--epoch-steps", "1000", "--out", str(out)]  # fmt: skip
+    record, calls = EpochLog.record, []
+
+    def interrupted(self, *args):
+        calls.append(1)
+        if len(calls) == 50:
+            raise KeyboardInterrupt
+        return record(self, *args)
+
+    monkeypatch.setattr(EpochLog, "record", interrupted)
+    with pytest.raises(SystemExit, match="interrupted; the last checkpoint is in"):
+        main([*command, "--timesteps", "90"])
+    assert [int(row["timesteps"]) for row in rows_of(out / "progress.csv")] == [49]  # the partial epoch's row
+    assert json.loads((out / "state.json").read_text())["timesteps"] == 49
+    monkeypatch.setattr(EpochLog, "record", record)
+    main([*command, "--timesteps", "120", "--resume"])
+    assert [int(row["timesteps"]) for row in rows_of(out / "progress.csv")] == [49, 139]  # whole 30-step rollouts
+    assert json.loads((out / "run.json").read_text())["timesteps"] == 120

@@ -70,3 +70,18 @@ def test_eval_grasp_writes_rows_per_model_and_its_figures(tmp_path, cache):
     assert document["meta"]["per_mug"]["dif"]["mugs"] == [4]
     for name in ("grasp_results.png", "grasp_samples.png", "baselines.pt"):
         assert (tmp_path / "eval" / name).stat().st_size > 1000
+
+
+def test_a_resume_without_a_checkpoint_is_refused_before_the_dataset_is_built(tmp_path, monkeypatch):
+    import training.train.grasp as grasp_training
+
+    def never(*args, **kwargs):
+        raise AssertionError("the dataset was built before the folder was checked")
+
+    monkeypatch.setattr(grasp_training, "grasp_dataset", never)
+    with pytest.raises(UsageError, match="--resume: .* does not exist"):
+        _run(tmp_path / "empty", resume=True)
+    (tmp_path / "used").mkdir()
+    (tmp_path / "used" / "grasp_dif.pt").write_bytes(b"")
+    with pytest.raises(UsageError, match="exists: add --resume"):
+        _run(tmp_path / "used")

@@ -104,15 +104,33 @@ XYZRPY_SE3 = ["--format", "xyzrpy", "--chart", "se3"]
             [*XYZRPY_SE3, "--goal", "nowhere.npy"],
             "--goal takes mean-final",
         ),
+        (lambda tmp: bad_demos(tmp, np.zeros((0, 40, 6))), XYZRPY_SE3, "holds no demonstrations"),
+        (lambda tmp: empty_npz(tmp), XYZRPY_SE3, "holds no demonstrations"),
+        (lambda tmp: bad_demos(tmp, straight_demos()), [*XYZRPY_SE3, "--goal", "{tmp}/text.npy"], "is not a .npy file"),
+        (lambda tmp: bad_demos(tmp, straight_demos()), [*XYZRPY_SE3, "--goal", "{tmp}/objects.npy"], "is not a .npy"),
+        (lambda tmp: bad_demos(tmp, straight_demos()), [*XYZRPY_SE3, "--goal", "{tmp}/goal.npz"], "is an .npz archive"),
+        (lambda tmp: bad_demos(tmp, straight_demos()), [*XYZRPY_SE3, "--goal", "{tmp}/words.npy"], "holds <U5 values"),
+        (lambda tmp: bad_demos(tmp, straight_demos()), [*XYZRPY_SE3, "--dt", "1e-300"], "velocities overflow"),
     ],
 )
 def test_bad_demonstrations_are_usage_errors(tmp_path, capsys, make, options, message):
-    argv = ["train", "iflow", "--demos", make(tmp_path), *options, "--iterations", "2", "--out", str(tmp_path / "x.pt")]
+    (tmp_path / "text.npy").write_text("0 0 0 0 0 0")
+    np.save(tmp_path / "objects.npy", np.array([{"x": 1}], dtype=object), allow_pickle=True)
+    np.savez(tmp_path / "goal.npz", goal=np.zeros(6))
+    np.save(tmp_path / "words.npy", np.array(["hello"] * 6))
+    options = [option.format(tmp=tmp_path) for option in options]
+    out = tmp_path / "x.pt"
+    argv = ["train", "iflow", "--demos", make(tmp_path), *options, "--iterations", "2", "--out", str(out)]
     with pytest.raises(SystemExit) as exit_info:
         main(argv)
-    assert exit_info.value.code == 2
+    assert exit_info.value.code == 2 and not out.exists()
     last = capsys.readouterr().err.splitlines()[-1]
     assert last.startswith("mg: error: ") and message in last
+
+
+def empty_npz(tmp_path) -> str:
+    np.savez(tmp_path / "empty.npz")
+    return str(tmp_path / "empty.npz")
 
 
 def test_demonstrations_through_a_half_turn_from_the_goal_leave_the_chart(tmp_path, capsys):

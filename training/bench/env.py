@@ -60,9 +60,10 @@ class _CountSteps(gym.Wrapper):
         return self.env.step(action)
 
 
-def wrapper_rows(env_id: str, wrappers: list[str], steps: int, seed: int) -> list[dict]:
+def wrapper_rows(env_id: str, wrappers: list[str], steps: int, seed: int, mj_steps: float | None) -> list[dict]:
     """Agent and low-level steps per second of each of `wrappers` that `env_id`'s task declares
-    and that runs without arguments."""
+    and that runs without arguments (the others are named as skipped); `mj_steps`: the env's
+    mj_step calls per env step."""
     from mg_policies.wrappers import structured_wrapper
 
     rows = []
@@ -70,13 +71,13 @@ def wrapper_rows(env_id: str, wrappers: list[str], steps: int, seed: int) -> lis
         counter = _CountSteps(gym.make(env_id, disable_env_checker=True))
         try:
             env = structured_wrapper(name, counter)
-        except (TypeError, ValueError):  # a wrapper that needs arguments (an arm's IFlowGoal: a checkpoint)
+        except (TypeError, ValueError) as error:  # a wrapper that needs arguments (an arm's IFlowGoal: a checkpoint)
+            tqdm.write(f"bench env: skipped {name} on {env_id}: {error}")
             continue
         env.reset(seed=seed)
         env.action_space.seed(seed)
         counter.count = 0
         seconds = timed_steps(env, steps)["seconds"]
-        substeps = getattr(env.unwrapped, "substeps", None)
         rows.append(
             {
                 "env": env_id,
@@ -84,11 +85,25 @@ def wrapper_rows(env_id: str, wrappers: list[str], steps: int, seed: int) -> lis
                 "agent_steps_per_s": steps / seconds,
                 "env_steps_per_s": counter.count / seconds,
                 "raw_mj_steps_per_s": None,
-                "mj_steps_per_env_step": substeps,
+                "mj_steps_per_env_step": mj_steps,
             }
         )
         env.close()
     return rows
+
+
+def one_step_physics(env: gym.Env, episodes: int, seed: int) -> float:
+    """The mean mj_step calls of one step of an env whose step is a whole episode: the time its
+    step simulates on the MuJoCo data it steps (a grasp test's own, or the env's), reset to 0
+    by each episode's reset, over the timestep."""
+    total = 0.0
+    for episode in range(episodes):
+        env.reset(seed=seed + episode)
+        env.step(env.action_space.sample())
+        inner = env.unwrapped
+        simulated = getattr(inner, "checker", inner)  # GraspMug simulates its grasp test's scene
+        total += simulated.data.time / simulated.model.opt.timestep
+    return total / episodes
 
 
 def default_steps(env_id: str) -> int:
@@ -116,7 +131,9 @@ def bench_envs(
         substeps = getattr(env.unwrapped, "substeps", None)
         has_mujoco = isinstance(getattr(env.unwrapped, "model", None), mujoco.MjModel)
         per_second = env_steps_per_second(env, env_steps, seed)
-        raw = raw_mj_steps_per_second(env, env_steps * substeps, seed) if has_mujoco else None
+        raw = raw_mj_steps_per_second(env, env_steps * substeps, seed) if has_mujoco and substeps else None
+        if task_of(env_id).max_episode_steps is None:  # a step is a whole episode: its real physics
+            substeps = round(one_step_physics(env, ONE_STEP_EPISODES, seed), 1)
         rows.append(
             {
                 "env": env_id,
@@ -128,5 +145,5 @@ def bench_envs(
             }
         )
         env.close()
-        rows += wrapper_rows(env_id, wrappers, max(1, env_steps // 10), seed)  # an agent step is ~10 env steps
+        rows += wrapper_rows(env_id, wrappers, max(1, env_steps // 10), seed, substeps)  # agent step: ~10 env steps
     return rows

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from training.arguments import positive_int, seed_int
+from training.output_paths import output_file, output_folder
 
 
 def cmd_list(args: argparse.Namespace) -> None:
@@ -52,7 +53,7 @@ def add_list(commands) -> None:
 def add_demo(commands) -> None:
     """`mg demo`."""
     demo = commands.add_parser("demo", help="run the main demo and write its outputs")
-    demo.add_argument("--out", default="runs/demo", help="output folder (default runs/demo)")
+    demo.add_argument("--out", type=output_folder, default="runs/demo", help="output folder (default runs/demo)")
     demo.add_argument("--seed", type=seed_int, default=0)
     demo.set_defaults(run=cmd_demo)
 
@@ -62,7 +63,9 @@ def add_record(commands) -> None:
     rec = commands.add_parser("record", help="render one episode of a policy to a GIF and a PNG strip")
     rec.add_argument("env_id", help="a registered id, e.g. mg/CageReach-v0 (see mg list)")
     rec.add_argument(
-        "--policy", default="random", help="cep, rmp, apf, random, hold or a module:function factory (default random)"
+        "--policy",
+        default="random",
+        help="cep, rmp, apf, random, hold or a module:function factory (imports and runs your code; default random)",
     )
     rec.add_argument("--env-kwargs", default="{}", help='env arguments as JSON, e.g. \'{"scene": "cage_2"}\'')
     rec.add_argument("--policy-kwargs", default="{}", help="policy arguments as JSON, e.g. '{\"particles\": 500}'")
@@ -70,5 +73,10 @@ def add_record(commands) -> None:
     rec.add_argument("--steps", type=positive_int, default=1000, help="most env steps (default 1000)")
     rec.add_argument("--every", type=positive_int, default=10, help="env steps per GIF frame (default 10)")
     rec.add_argument("--size", type=positive_int, default=400, help="image width and height (default 400)")
-    rec.add_argument("--out", default="runs/record.gif", help="the GIF (default runs/record.gif); a PNG goes beside")
+    rec.add_argument(
+        "--out",
+        type=output_file,
+        default="runs/record.gif",
+        help="the GIF (default runs/record.gif); a PNG goes beside",
+    )
     rec.set_defaults(run=cmd_record)

@@ -8,6 +8,7 @@ import sys
 from mg_envs.errors import UsageError
 from training.arguments import positive_int, seed_int, torch_device
 from training.cli.eval_grasp import grasp_checkpoint
+from training.output_paths import add_json_option
 
 
 def cmd_bench_env(args: argparse.Namespace) -> None:
@@ -158,7 +159,7 @@ def add_bench_train(subparsers) -> None:
     train.add_argument("--peer-vectorization", choices=VECTORIZATIONS, default="subprocess",
                        help="the peer tree's (default subprocess: a tree before batching has only it)")  # fmt: skip
     train.add_argument("--seed", type=seed_int, default=0)
-    train.add_argument("--json", default=None, metavar="PATH", help="write the result document here")
+    add_json_option(train)
     train.set_defaults(run=cmd_bench_train)
 
 
@@ -190,7 +191,7 @@ def add_bench_env(subparsers) -> None:
         "--peer-python", default=None, metavar="PATH", help="the Python that makes --peer (default: this one)"
     )
     env.add_argument("--rounds", type=positive_int, default=None, help="turns of each side with --peer (default 5)")
-    env.add_argument("--json", default=None, metavar="PATH", help="write the result document here")
+    add_json_option(env)
     env.set_defaults(run=cmd_bench_env)
 
 
@@ -205,7 +206,7 @@ def add_bench_iflow(subparsers) -> None:
     iflow_bench.add_argument("--threads", type=positive_int, default=1, help="torch CPU threads (default 1)")
     iflow_bench.add_argument("--calls", type=positive_int, default=50, help="queries per timed turn (default 50)")
     iflow_bench.add_argument("--rounds", type=positive_int, default=5, help="timed turns per setting (default 5)")
-    iflow_bench.add_argument("--json", default=None, metavar="PATH", help="write the result document here")
+    add_json_option(iflow_bench)
     iflow_bench.set_defaults(run=cmd_bench_iflow)
 
 
@@ -220,7 +221,7 @@ def add_bench_grasp_sampling(subparsers) -> None:
     grasp_bench.add_argument("--checkpoint", default=None, help="an mg train grasp-dif checkpoint (default shipped)")
     grasp_bench.add_argument("--threads", type=positive_int, default=1, help="torch CPU threads (default 1)")
     grasp_bench.add_argument("--rounds", type=positive_int, default=3, help="timed runs per setting (default 3)")
-    grasp_bench.add_argument("--json", default=None, metavar="PATH", help="write the result document here")
+    add_json_option(grasp_bench)
     grasp_bench.set_defaults(run=cmd_bench_grasp_sampling)
 
 

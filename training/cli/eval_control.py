@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from training.arguments import positive_int, seed_int, torch_device
+from training.arguments import TRUST_HELP, positive_int, seed_int, torch_device
+from training.output_paths import add_json_option, output_folder, results_folder
 
 
 def cmd_eval_cage(args: argparse.Namespace) -> None:
@@ -29,8 +30,6 @@ def cmd_eval_cage(args: argparse.Namespace) -> None:
 
 
 def cmd_eval_puck_rl(args: argparse.Namespace) -> None:
-    from pathlib import Path
-
     from training.arguments import parse_list
     from training.experiments.puck_rl import POLICIES, REWARDS, plot_puck_rl, puck_rl_runs, train_and_evaluate
     from training.report import report, run_metadata
@@ -40,7 +39,7 @@ def cmd_eval_puck_rl(args: argparse.Namespace) -> None:
     policies = parse_list(args.policies, tuple(POLICIES), "policies")
     rewards = parse_list(args.rewards, REWARDS, "rewards")
     algos = parse_list(args.algos, ALGOS, "algos")
-    out = Path(args.out or (Path(args.json).with_suffix("") if args.json else "runs/puck_rl"))
+    out = results_folder(args.out, args.json, "runs/puck_rl")
     runs = puck_rl_runs(policies, rewards, algos, args.seeds, args.timesteps, args.seed, out, args.eval_episodes)
     meta = run_metadata(args.seed, seeds=args.seeds, timesteps=args.timesteps, eval_episodes=args.eval_episodes,
                         out=str(out))  # fmt: skip
@@ -56,7 +55,7 @@ def cmd_eval_policy(args: argparse.Namespace) -> None:
     from training.report import report, run_metadata
 
     meta = run_metadata(args.seed, run=str(args.folder), episodes=args.episodes)
-    config, rows = eval_policy(args.folder, args.episodes, args.seed)
+    config, rows = eval_policy(args.folder, args.episodes, args.seed, trust=args.trust_run_folder)
     report(
         "eval policy", rows, {**meta, "env": config.env_id, "algo": config.algo, "wrapper": config.wrapper}, args.json
     )
@@ -97,7 +96,9 @@ def add_eval_puck_rl(subparsers) -> None:
     puck.add_argument(
         "--eval-episodes", type=positive_int, default=10, help="deterministic episodes after training (default 10)"
     )
-    puck.add_argument("--out", default=None, help="the runs and the figure (default: the JSON path without .json)")
+    puck.add_argument(
+        "--out", type=output_folder, default=None, help="the runs and the figure (default: the JSON path without .json)"
+    )
     add_job_arguments(puck)
     puck.set_defaults(run=cmd_eval_puck_rl)
 
@@ -108,5 +109,6 @@ def add_eval_policy(subparsers) -> None:
     policy.add_argument("folder", metavar="DIR", help="the run's folder (mg train's --out)")
     policy.add_argument("--episodes", type=positive_int, default=10, help="episodes (default 10)")
     policy.add_argument("--seed", type=seed_int, default=0, help="seed of the first episode; the next ones count up")
-    policy.add_argument("--json", default=None, metavar="PATH", help="write the result document here")
+    add_json_option(policy)
+    policy.add_argument("--trust-run-folder", action="store_true", help=TRUST_HELP)
     policy.set_defaults(run=cmd_eval_policy)

@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 
 from training.arguments import non_negative_int, positive_float, positive_int
+from training.output_paths import output_folder, results_folder
 
 
 def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
-    from pathlib import Path
 
     import numpy as np
     import torch
@@ -32,7 +32,7 @@ def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
 
     models = parse_list(args.models, MODELS, "models")
     shapes = parse_list(args.shapes, LASA_SHAPES, "shapes")
-    out = Path(args.out or (Path(args.json).with_suffix("") if args.json else "runs/lasa_s2"))
+    out = results_folder(args.out, args.json, "runs/lasa_s2")
     checkpoints = out / "checkpoints"
     radius = LIEFLOWS_RADIUS if args.radius is None else args.radius
     iterations = lasa_s2_iterations(models, args.iterations)
@@ -56,8 +56,6 @@ def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
 
 
 def cmd_eval_lasa_2d(args: argparse.Namespace) -> None:
-    from pathlib import Path
-
     from mg_envs.s2_field.lasa import LASA_SHAPES
     from training.arguments import parse_list
     from training.experiments.lasa import LasaPlanarJob, plot_planar_reproductions, run_lasa_2d_job
@@ -65,7 +63,7 @@ def cmd_eval_lasa_2d(args: argparse.Namespace) -> None:
     from training.runner import run_jobs, runner_kwargs
 
     shapes = parse_list(args.shapes, LASA_SHAPES, "shapes")
-    out = Path(args.out or (Path(args.json).with_suffix("") if args.json else "runs/lasa_2d"))
+    out = results_folder(args.out, args.json, "runs/lasa_2d")
     saved = out / "reproductions"
     jobs = [LasaPlanarJob(shape, args.seed, args.iterations, args.training, str(saved)) for shape in shapes]
     meta = run_metadata(args.seed, iterations=args.iterations, training=args.training)
@@ -76,8 +74,6 @@ def cmd_eval_lasa_2d(args: argparse.Namespace) -> None:
 
 
 def cmd_eval_peg(args: argparse.Namespace) -> None:
-    from pathlib import Path
-
     from mg_envs.se2_peg.demos import peg_demonstrations
     from training.arguments import fraction_list, parse_list
     from training.experiments.peg import MODELS, peg_jobs, plot_demonstrations, plot_success_vs_data, run_peg_job
@@ -86,7 +82,7 @@ def cmd_eval_peg(args: argparse.Namespace) -> None:
 
     models = parse_list(args.models, MODELS, "models")
     fractions = fraction_list(args.data_fractions, "--data-fractions")
-    out = Path(args.out or (Path(args.json).with_suffix("") if args.json else "runs/peg"))
+    out = results_folder(args.out, args.json, "runs/peg")
     demos = peg_demonstrations(args.demos, seed=0, workers=args.workers)  # generated (or found) once, before the fits
     jobs = peg_jobs(models, fractions, args.seed, args.episodes, args.iterations, str(out / "checkpoints"), args.demos)
     meta = run_metadata(args.seed, iterations=args.iterations, demos=args.demos, checkpoints=str(out / "checkpoints"))
@@ -98,8 +94,6 @@ def cmd_eval_peg(args: argparse.Namespace) -> None:
 
 
 def cmd_eval_pour(args: argparse.Namespace) -> None:
-    from pathlib import Path
-
     from mg_envs.se3_pour.demos import pour_demonstrations
     from training.arguments import parse_list
     from training.experiments import pour as eval_pour
@@ -109,7 +103,7 @@ def cmd_eval_pour(args: argparse.Namespace) -> None:
     models = parse_list(args.models, eval_pour.MODELS, "models")
     starts = parse_list(args.starts, eval_pour.STARTS, "starts")
     scenarios = parse_list(args.scenarios, eval_pour.SCENARIOS, "scenarios")
-    out = Path(args.out or (Path(args.json).with_suffix("") if args.json else "runs/pour"))
+    out = results_folder(args.out, args.json, "runs/pour")
     checkpoints = out / "checkpoints"
     checkpoints.mkdir(parents=True, exist_ok=True)
     demos = pour_demonstrations(args.demos + args.held_out, seed=0)  # generated (or found) once, before the fits
@@ -167,7 +161,9 @@ def add_eval_lasa_s2(subparsers) -> None:
         default=None,
         help="distance (rad, < pi) of the farthest demonstration point from the goal (default pi - 0.1, as LieFlows)",
     )
-    lasa_s2.add_argument("--out", default=None, help="figures and checkpoints (default: the JSON path without .json)")
+    lasa_s2.add_argument(
+        "--out", type=output_folder, default=None, help="figures and checkpoints (default: the JSON path without .json)"
+    )
     add_job_arguments(lasa_s2)
     lasa_s2.set_defaults(run=cmd_eval_lasa_s2)
 
@@ -182,7 +178,12 @@ def add_eval_lasa_2d(subparsers) -> None:
     lasa_2d.add_argument(
         "--iterations", type=positive_int, default=600, help="full-batch Adam iterations (default 600)"
     )
-    lasa_2d.add_argument("--out", default=None, help="figure and reproductions (default: the JSON path without .json)")
+    lasa_2d.add_argument(
+        "--out",
+        type=output_folder,
+        default=None,
+        help="figure and reproductions (default: the JSON path without .json)",
+    )
     add_job_arguments(lasa_2d)
     lasa_2d.set_defaults(run=cmd_eval_lasa_2d)
 
@@ -198,7 +199,9 @@ def add_eval_peg(subparsers) -> None:
     )
     peg.add_argument("--demos", type=positive_int, default=1000, help="RRT-Connect demonstrations (default 1000)")
     peg.add_argument("--iterations", type=positive_int, default=3000, help="training iterations per fit (default 3000)")
-    peg.add_argument("--out", default=None, help="figure and checkpoints (default: the JSON path without .json)")
+    peg.add_argument(
+        "--out", type=output_folder, default=None, help="figure and checkpoints (default: the JSON path without .json)"
+    )
     add_runner_arguments(peg, episodes=100)
     peg.set_defaults(run=cmd_eval_peg)
 
@@ -221,6 +224,8 @@ def add_eval_pour(subparsers) -> None:
     pour.add_argument(
         "--iterations", type=positive_int, default=3000, help="training iterations per fit (default 3000)"
     )
-    pour.add_argument("--out", default=None, help="figures and checkpoints (default: the JSON path without .json)")
+    pour.add_argument(
+        "--out", type=output_folder, default=None, help="figures and checkpoints (default: the JSON path without .json)"
+    )
     add_runner_arguments(pour, episodes=10)
     pour.set_defaults(run=cmd_eval_pour)

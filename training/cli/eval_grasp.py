@@ -7,6 +7,7 @@ import argparse
 
 from mg_envs.errors import UsageError
 from training.arguments import positive_int
+from training.output_paths import output_folder, results_folder
 
 
 def grasp_checkpoint(path: str | None):
@@ -24,8 +25,6 @@ def grasp_checkpoint(path: str | None):
 
 
 def cmd_eval_grasp(args: argparse.Namespace) -> None:
-    from pathlib import Path
-
     from training.arguments import parse_list
     from training.experiments.grasp import (
         MODELS,
@@ -41,7 +40,7 @@ def cmd_eval_grasp(args: argparse.Namespace) -> None:
 
     models = parse_list(args.models, MODELS, "models")
     checkpoint, dif, info = grasp_checkpoint(args.checkpoint)
-    out = Path(args.out or (Path(args.json).with_suffix("") if args.json else "runs/grasp"))
+    out = results_folder(args.out, args.json, "runs/grasp")
     jobs, _ = grasp_jobs(
         dif, info, models, args.objects, args.grasps_per_object, args.seed, out, args.baseline_iterations, args.workers,
         dif_dtype=args.dif_dtype,
@@ -66,8 +65,6 @@ def cmd_eval_grasp(args: argparse.Namespace) -> None:
 
 
 def cmd_eval_pick(args: argparse.Namespace) -> None:
-    from pathlib import Path
-
     from mg_envs.pick_clutter.scene import LEVELS
     from mg_policies.pick.policy import METHODS
     from training.arguments import parse_list, positive_int_list
@@ -82,7 +79,7 @@ def cmd_eval_pick(args: argparse.Namespace) -> None:
         decoupled = positive_int_list(args.decoupled_particles, "--decoupled-particles")
     levels = parse_list(args.levels, tuple(LEVELS), "levels")
     checkpoint, _, _ = grasp_checkpoint(args.checkpoint)
-    out = Path(args.out or (Path(args.json).with_suffix("") if args.json else "runs/pick"))
+    out = results_folder(args.out, args.json, "runs/pick")
     jobs = pick_jobs(
         methods, particles, levels, args.episodes, args.seed, checkpoint, out, args.baseline_iterations, args.workers,
         decoupled_particles=decoupled,
@@ -113,7 +110,9 @@ def add_eval_grasp(subparsers) -> None:
     grasp_eval.add_argument(
         "--dif-dtype", choices=("float32", "bfloat16"), default="float32", help="DiF's matrix products' dtype"
     )
-    grasp_eval.add_argument("--out", default=None, help="figures and baselines (default runs/grasp, or --json's stem)")
+    grasp_eval.add_argument(
+        "--out", type=output_folder, default=None, help="figures and baselines (default runs/grasp, or --json's stem)"
+    )
     grasp_eval.add_argument(
         "--baseline-iterations",
         type=positive_int,
@@ -144,7 +143,9 @@ def add_eval_pick(subparsers) -> None:
     pick_eval.add_argument("--levels", default="easy,medium,hard", help="clutter levels (default all three)")
     pick_eval.add_argument("--episodes", type=positive_int, default=50, help="layouts per level (default 50)")
     pick_eval.add_argument("--checkpoint", default=None, help="an mg train grasp-dif checkpoint (default the shipped)")
-    pick_eval.add_argument("--out", default=None, help="figure and classifier (default runs/pick, or --json's stem)")
+    pick_eval.add_argument(
+        "--out", type=output_folder, default=None, help="figure and classifier (default runs/pick, or --json's stem)"
+    )
     pick_eval.add_argument(
         "--baseline-iterations", type=positive_int, default=10000, help="the classifier's training iterations"
     )

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import argparse
 
-from mg_envs.errors import UsageError
+from mg_envs.errors import CheckpointError, SceneError, UsageError
 from training.cli import basic, bench, eval_control, eval_fields, eval_grasp, train
 from training.cli.parser import CommandParser, TrainTargets
 
@@ -49,7 +49,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     try:
         args.run(args)
-    except UsageError as error:
+    except (UsageError, CheckpointError, SceneError) as error:  # a bad argument, file or scene
         parser.exit(2, f"{parser.prog}: error: {error}\n")
 
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from training.arguments import positive_float, positive_int, seed_int
+from training.arguments import TRUST_HELP, positive_float, positive_int, seed_int
+from training.output_paths import output_file, output_folder
 
 
 def cmd_train_agent(args: argparse.Namespace) -> None:
@@ -27,7 +28,7 @@ def cmd_train_agent(args: argparse.Namespace) -> None:
         vectorization=args.vectorization,
     )
     try:
-        summary = train_agent(config, args.out, resume=args.resume)
+        summary = train_agent(config, args.out, resume=args.resume, trust_run_folder=args.trust_run_folder)
     except KeyboardInterrupt:
         sys.exit(f"interrupted; the last checkpoint is in {args.out}: add --resume to the same command to continue")
     nan = float("nan")
@@ -113,8 +114,14 @@ def add_train_agent(trainers) -> None:
         "--epoch-steps", type=positive_int, default=3000, help="agent steps per logged epoch (default 3000)"
     )
     agent.add_argument("--seed", type=seed_int, default=0)
-    agent.add_argument("--out", required=True, help="the run's folder (new, or the interrupted run's with --resume)")
+    agent.add_argument(
+        "--out",
+        type=output_folder,
+        required=True,
+        help="the run's folder (new, or the interrupted run's with --resume)",
+    )
     agent.add_argument("--resume", action="store_true", help="continue the run in --out up to --timesteps")
+    agent.add_argument("--trust-run-folder", action="store_true", help=TRUST_HELP)
     agent.set_defaults(run=cmd_train_agent)
 
 
@@ -134,14 +141,16 @@ def add_train_iflow(trainers) -> None:
     iflow.add_argument("--iterations", type=positive_int, default=3000, help="training iterations (default 3000)")
     iflow.add_argument("--steps", type=positive_int, default=20, help="Euler steps of the bounded flow (default 20)")
     iflow.add_argument("--seed", type=seed_int, default=0)
-    iflow.add_argument("--out", required=True, help="the checkpoint to write (.pt)")
+    iflow.add_argument("--out", type=output_file, required=True, help="the checkpoint to write (.pt)")
     iflow.set_defaults(run=cmd_train_iflow)
 
 
 def add_train_grasp_dif(trainers) -> None:
     """`mg train grasp-dif`."""
     grasp = trainers.add_parser("grasp-dif", help="SE(3)-DiF, the diffusion grasp energy, on the procedural mugs")
-    grasp.add_argument("--out", required=True, help="the run's folder: grasp_dif.pt is written there")
+    grasp.add_argument(
+        "--out", type=output_folder, required=True, help="the run's folder: grasp_dif.pt is written there"
+    )
     grasp.add_argument(
         "--mugs", type=positive_int, default=40, help="mugs in the dataset (default 40; 1 in 5 held out)"
     )

@@ -12,11 +12,13 @@ from tqdm import tqdm
 
 from training.train.epoch_log import collided, succeeded
 from training.train.run_config import RunConfig, make_env
-from training.train.sb3 import sb3_class
+from training.train.sb3 import new_model
+from training.train.sb3_files import load_model
 
 
-def trained_policy(config: RunConfig, out: Path, env):
-    """`policy(observation) -> action`, the run's agent acting deterministically."""
+def trained_policy(config: RunConfig, out: Path, env, trust: bool = False):
+    """`policy(observation) -> action`, the run's agent acting deterministically; an SB3 model
+    is read without unpickling unless `trust` (`training.train.sb3_files`)."""
     if config.algo == "torchrl-ppo":
         import torch
         from tensordict import TensorDict
@@ -32,12 +34,12 @@ def trained_policy(config: RunConfig, out: Path, env):
                 return actor(data)["action"].numpy()
 
         return act
-    model = sb3_class(config.algo).load(out / "model.zip", device="cpu")
+    model = load_model(config, out, env, new_model, trust=trust)
     return lambda observation: model.predict(observation, deterministic=True)[0]
 
 
 def eval_policy(
-    out: str | Path, episodes: int, seed: int, progress: bool = True
+    out: str | Path, episodes: int, seed: int, progress: bool = True, trust: bool = False
 ) -> tuple[RunConfig, list[dict[str, Any]]]:
     import torch
 
@@ -45,7 +47,7 @@ def eval_policy(
     config = RunConfig.read(out)
     torch.set_num_threads(1)
     env = make_env(config)
-    policy = trained_policy(config, out, env)
+    policy = trained_policy(config, out, env, trust=trust)
     gamma = float(config.hyperparameters.get("gamma", 0.99))
     rows = []
     for episode in tqdm(range(episodes), desc="eval policy", unit="episode", disable=not progress):

@@ -10,8 +10,11 @@ desired goals, one vector) and acts on the wrapper's normalised action space
 - `progress.csv` and `tensorboard/`: one row per epoch (`training.train.epoch_log`);
 - `model.zip` (SB3) or `model.pt` (torchrl) and `state.json` (timesteps done), written at
   every epoch's end and on Ctrl-C, so that `--resume` continues an interrupted run; the envs
-  start new episodes on resuming. The off-policy algorithms' `replay_buffer.pkl` is written on
-  Ctrl-C and at the end only (the thesis's 200k transitions take 100 MB).
+  start new episodes on resuming. The off-policy algorithms' `replay_buffer.npz` (up to its
+  used size) is written on Ctrl-C and at the end only (the thesis's 200k transitions take 100 MB).
+
+`--resume` and `mg eval policy` read an SB3 model's weights only, never unpickling what a run
+folder holds (`training.train.sb3_files`); `--trust-run-folder` uses SB3's own loader.
 
 Hyperparameters: `training.train.run_config`. The trainers: `training.train.sb3` and
 `training.train.torchrl_ppo`.
@@ -26,13 +29,18 @@ from typing import Any
 
 from mg_envs.errors import UsageError
 from training.train.checkpoints import Checkpoints
-from training.train.epoch_log import EpochLog, LogState
+from training.train.epoch_log import EpochLog
+from training.train.hyperparameters import check_hyperparameters
 from training.train.run_config import ALGOS, VECTORIZATIONS, RunConfig, default_hyperparameters, make_env
 
 
-def train_agent(config: RunConfig, out: str | Path, resume: bool = False, progress: bool = True) -> dict[str, Any]:
+def train_agent(
+    config: RunConfig, out: str | Path, resume: bool = False, progress: bool = True, trust_run_folder: bool = False
+) -> dict[str, Any]:
     """Train (or, with `resume`, continue) the run `config` in the folder `out`, with a progress
-    bar unless `progress` is False; returns the last epoch's row and where the run stands."""
+    bar unless `progress` is False; returns the last epoch's row and where the run stands.
+    A resumed SB3 model is read without unpickling unless `trust_run_folder`
+    (`training.train.sb3_files`)."""
     import torch
 
     out = Path(out)
@@ -55,14 +63,23 @@ def train_agent(config: RunConfig, out: str | Path, resume: bool = False, progre
                 f"not {config.algo} on {config.env_id} with {config.wrapper!r}"
             )
         config = RunConfig(**{**asdict(saved), "timesteps": config.timesteps})
-        state = LogState(**{k: v for k, v in checkpoints.state().items() if k in LogState.__dataclass_fields__})
+        state = checkpoints.state()
         if state.timesteps >= config.timesteps:
             raise UsageError(f"--resume: the run has done {state.timesteps} timesteps already; ask for more")
+        config.write(out)  # run.json holds the budget the run now trains to
     else:
         if out.exists() and any(out.iterdir()):
             raise UsageError(f"{out} is not empty: give a new --out folder, or --resume to continue the run there")
         config.hyperparameters = {**default_hyperparameters(config.algo, config.env_id), **config.hyperparameters}
-        make_env(config).close()  # a bad env, wrapper or argument fails here, before any file is written
+        check_hyperparameters(config.algo, config.hyperparameters)
+        env = make_env(config)  # a bad env, wrapper or argument fails here, before any file is written
+        try:
+            if config.algo != "torchrl-ppo":
+                from training.train.sb3 import check_model
+
+                check_model(config, env)
+        finally:
+            env.close()
         out.mkdir(parents=True, exist_ok=True)
         config.write(out)
         state = None
@@ -77,7 +94,7 @@ def train_agent(config: RunConfig, out: str | Path, resume: bool = False, progre
         else:
             from training.train.sb3 import train_sb3
 
-            train_sb3(config, out, log, checkpoints, resume, progress)
+            train_sb3(config, out, log, checkpoints, resume, progress, trust=trust_run_folder)
     finally:
         log.close()
     return {"timesteps": log.state.timesteps, "epochs": log.state.epochs, "last_epoch": log.last_row}

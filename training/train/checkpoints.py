@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
-from typing import Any
 
 from mg_envs.errors import UsageError
-from training.train.epoch_log import EpochLog
+from training.train.epoch_log import EpochLog, LogState
 
 
 class Checkpoints:
@@ -25,8 +25,20 @@ class Checkpoints:
         temporary.write_text(json.dumps(state) + "\n")
         os.replace(temporary, self.out / "state.json")
 
-    def state(self) -> dict[str, Any]:
+    def state(self) -> LogState:
+        """Where the run's last checkpoint stands (`state.json`), checked (`UsageError`)."""
         path = self.out / "state.json"
         if not path.is_file():
             raise UsageError(f"--resume: {self.out} has no checkpoint (state.json) to resume from")
-        return json.loads(path.read_text())
+        try:
+            document = json.loads(path.read_text())
+        except (UnicodeDecodeError, json.JSONDecodeError) as error:
+            raise UsageError(f"--resume: {path} is not JSON: {error}") from None
+        if not isinstance(document, dict):
+            raise UsageError(f"--resume: {path} holds a {type(document).__name__}, not a JSON object")
+        state = {key: value for key, value in document.items() if key in LogState.__dataclass_fields__}
+        for key, value in state.items():
+            number = isinstance(value, (int, float)) and not isinstance(value, bool)
+            if not number or not 0 <= value < math.inf or (key != "wall_s" and not isinstance(value, int)):
+                raise UsageError(f"--resume: {path}: {key} must be a count >= 0, got {value!r}")
+        return LogState(**state)

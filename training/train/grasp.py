@@ -18,6 +18,19 @@ from mg_policies.grasp.training import GraspDiFTrainer, TrainSettings
 CHECKPOINT = "grasp_dif.pt"
 
 
+def _resumable(path: Path, settings_info: dict):
+    """(model, info, trainer state) of the checkpoint `--resume` continues, if it was trained
+    with `settings_info` (dataset, settings, hidden) and holds a trainer state."""
+    if not path.is_file():
+        raise UsageError(f"--resume: {path} does not exist")
+    saved_model, saved_info, state = load_grasp_dif(path)
+    if {key: saved_info.get(key) for key in settings_info} != settings_info:
+        raise UsageError(f"--resume: {path} was trained with other settings: {saved_info}")
+    if state is None:
+        raise UsageError(f"--resume: {path} holds no trainer state (a finished, exported model)")
+    return saved_model, saved_info, state
+
+
 def train_grasp_dif_run(
     out: str | Path,
     dataset: dict,
@@ -31,25 +44,23 @@ def train_grasp_dif_run(
     """Train (or continue) a run in `out`; `dataset` = {"count", "grasps_per_mug", "seed"}.
     Returns the checkpoint's info."""
     path = Path(out) / CHECKPOINT
+    settings_info = {"dataset": dict(dataset), "settings": asdict(settings), "hidden": hidden}
+    saved = _resumable(path, settings_info) if resume else None  # checked before minutes of data are made
+    if not resume and path.exists():
+        raise UsageError(f"{path} exists: add --resume to continue it, or choose another --out")
     data = grasp_dataset(dataset["count"], dataset["grasps_per_mug"], dataset["seed"], workers=workers,
                          progress=progress)  # fmt: skip
     training_mugs, _ = data.split()
-    info = {"dataset": dict(dataset), "training_mugs": training_mugs, "settings": asdict(settings), "hidden": hidden}
+    info = {**settings_info, "training_mugs": training_mugs}
     model = GraspDiF(objects=len(training_mugs), hidden=hidden, seed=settings.seed)
     shapes = [data.mugs[i] for i in training_mugs]
     trainer = GraspDiFTrainer(model, shapes, [data.poses[i][data.success[i]] for i in training_mugs], settings)
-    if resume:
-        if not path.is_file():
-            raise UsageError(f"--resume: {path} does not exist")
-        saved_model, saved_info, state = load_grasp_dif(path)
-        if {k: saved_info[k] for k in info} != info:
-            raise UsageError(f"--resume: {path} was trained with other settings: {saved_info}")
-        if state is None:
-            raise UsageError(f"--resume: {path} holds no trainer state (a finished, exported model)")
+    if saved is not None:
+        saved_model, saved_info, state = saved
+        if saved_info.get("training_mugs") != training_mugs:
+            raise UsageError(f"--resume: {path} was trained on other mugs: {saved_info.get('training_mugs')}")
         model.load_state_dict(saved_model.state_dict())
         trainer.load_state_dict(state)
-    elif path.exists():
-        raise UsageError(f"{path} exists: add --resume to continue it, or choose another --out")
 
     def checkpoint(at: GraspDiFTrainer) -> dict:
         log = at.log

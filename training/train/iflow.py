@@ -80,8 +80,10 @@ def read_demonstrations(path: str, fmt: str, chart: str) -> list[np.ndarray]:
         raise UsageError(f"--demos {path}: no such file")
     try:
         demos = load_demos(path)
-    except (ValueError, OSError) as error:
+    except (ValueError, OSError, EOFError) as error:
         raise UsageError(f"--demos {path}: {error}") from None
+    if not demos:
+        raise UsageError(f"--demos {path} holds no demonstrations")
     return [_as_points(demo, fmt, chart, f"demonstration {i}") for i, demo in enumerate(demos)]
 
 
@@ -124,8 +126,23 @@ def read_goal(goal: str, demos: list[np.ndarray], fmt: str, chart: str) -> np.nd
         return karcher_mean(np.stack([demo[-1] for demo in demos]), chart)
     if not Path(goal).is_file():
         raise UsageError(f"--goal takes mean-final or a .npy file of one point, and {goal} is no file")
-    point = np.load(goal)
+    try:
+        point = np.load(goal, allow_pickle=False)
+    except (ValueError, OSError, EOFError) as error:  # text, pickled objects, truncated
+        raise UsageError(f"--goal {goal} is not a .npy file of one point: {error}") from None
+    if not isinstance(point, np.ndarray):  # an .npz archive
+        point.close()
+        raise UsageError(f"--goal {goal} is an .npz archive; it takes a .npy file of one point")
+    if point.dtype.kind not in "fiu":
+        raise UsageError(f"--goal {goal} holds {point.dtype} values, not numbers")
     return _as_points(np.stack([point, point]), fmt, chart, f"the goal in {goal}")[0]
+
+
+def _check_speeds(demos: list[np.ndarray], dt: float) -> None:
+    """UsageError if `dt` makes the demonstrations' finite differences overflow (an inf MSE)."""
+    steps = max(float(np.abs(np.diff(demo, axis=0)).max()) for demo in demos)
+    if not steps / dt < 1e150:  # the MSE squares the velocities: well within float64's 1.8e308
+        raise UsageError(f"--dt {dt} s between samples makes the demonstrations' velocities overflow ({steps} / {dt})")
 
 
 def build_field(model: str, chart_name: str, demos: list[np.ndarray], goal: np.ndarray, steps: int, seed: int):
@@ -156,6 +173,7 @@ def train_iflow(
     """Read, fit and save (module docstring); returns the checkpoint's config."""
     torch.set_num_threads(1)  # small networks: one thread is fastest
     demos = read_demonstrations(demos_path, fmt, chart)
+    _check_speeds(demos, dt)
     goal_point = read_goal(goal, demos, fmt, chart)
     field = build_field(model, chart, demos, goal_point, steps, seed)
     try:

@@ -17,6 +17,8 @@ import gymnasium as gym
 
 from mg_envs.errors import UsageError
 from mg_envs.task import ALGORITHMS, task_of
+from training.output_paths import write_atomically
+from training.train.hyperparameters import check_hyperparameters
 
 # how --envs N envs step: each in a process of its own (one env in the trainer's process), or
 # together in the trainer's process, their structured policies solved in one call per inner step
@@ -50,14 +52,51 @@ class RunConfig:
     vectorization: str = "subprocess"  # VECTORIZATIONS; runs written before it existed are "subprocess"
 
     def write(self, out: Path) -> None:
-        (out / "run.json").write_text(json.dumps(asdict(self), indent=2) + "\n")
+        text = json.dumps(asdict(self), indent=2) + "\n"
+        write_atomically(Path(out) / "run.json", lambda temporary: temporary.write_text(text))
 
     @classmethod
     def read(cls, out: Path) -> RunConfig:
+        """The run of the folder `out`, its `run.json` checked field by field (`UsageError`)."""
         path = Path(out) / "run.json"
         if not path.is_file():
             raise UsageError(f"{out} holds no run.json: it is not the folder of an `mg train` run")
-        return cls(**json.loads(path.read_text()))
+        try:
+            document = json.loads(path.read_text())
+        except (UnicodeDecodeError, json.JSONDecodeError) as error:
+            raise UsageError(f"{path} is not JSON: {error}") from None
+        if not isinstance(document, dict):
+            raise UsageError(f"{path} holds a {type(document).__name__}, not the JSON object `mg train` writes")
+        unknown = sorted(set(document) - set(cls.__dataclass_fields__))
+        missing = sorted({"env_id", "algo"} - set(document))
+        if unknown or missing:
+            raise UsageError(f"{path}: unknown keys {unknown}, missing keys {missing}")
+        config = cls(**document)
+        config._check(path)
+        return config
+
+    def _check(self, path: Path) -> None:
+        """UsageError naming the first field of `run.json` (at `path`) with a wrong type or value."""
+        for name, kind in (("env_id", str), ("algo", str), ("wrapper", str), ("vectorization", str)):
+            if not isinstance(getattr(self, name), kind):
+                raise UsageError(f"{path}: {name} must be a string, got {getattr(self, name)!r}")
+        for name in ("env_kwargs", "wrapper_kwargs", "hyperparameters"):
+            if not isinstance(getattr(self, name), dict):
+                raise UsageError(f"{path}: {name} must be a JSON object, got {getattr(self, name)!r}")
+        for name in ("timesteps", "envs", "epoch_steps", "seed"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < (0 if name == "seed" else 1):
+                raise UsageError(f"{path}: {name} must be an integer >= {0 if name == 'seed' else 1}, got {value!r}")
+        if self.algo not in ALGOS:
+            raise UsageError(f"{path}: unknown algo {self.algo!r}; mg trains {list(ALGOS)}")
+        try:
+            check_hyperparameters(self.algo, self.hyperparameters)
+        except UsageError as error:
+            raise UsageError(f"{path}: {error}") from None
+        if self.vectorization not in VECTORIZATIONS:
+            raise UsageError(
+                f"{path}: unknown vectorization {self.vectorization!r}; choose from {list(VECTORIZATIONS)}"
+            )
 
 
 def default_hyperparameters(algo: str, env_id: str) -> dict[str, Any]:
@@ -77,7 +116,7 @@ def make_env(config: RunConfig, render_mode: str | None = None) -> gym.Env:
     env = make_registered(config.env_id, **kwargs)
     try:
         env = structured_wrapper(config.wrapper, env, **config.wrapper_kwargs)
-    except (TypeError, ValueError) as error:
+    except (TypeError, ValueError, FileNotFoundError) as error:  # CheckpointError is a ValueError
         wrapper = f"{config.wrapper!r} {config.wrapper_kwargs}"
         raise UsageError(f"cannot wrap {config.env_id} with {wrapper}: {error}") from None
     if isinstance(env.observation_space, gym.spaces.Dict):

@@ -13,6 +13,14 @@ from mg_envs.errors import UsageError
 from training.train.checkpoints import Checkpoints
 from training.train.epoch_log import EpochLog
 from training.train.run_config import RunConfig, make_env
+from training.train.sb3_files import (
+    BUFFER,
+    LEGACY_BUFFER,
+    load_model,
+    load_replay_buffer,
+    save_replay_buffer,
+    sb3_class,
+)
 
 
 def _vector_env(config: RunConfig):
@@ -31,13 +39,8 @@ def _vector_env(config: RunConfig):
     return make_vec_env(make_one, n_envs=config.envs, seed=config.seed, vec_env_cls=vec_cls)
 
 
-def sb3_class(algo: str):
-    import stable_baselines3 as sb3
-
-    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3, "ddpg": sb3.DDPG}[algo]
-
-
-def _sb3_model(config: RunConfig, vec_env):
+def new_model(config: RunConfig, vec_env):
+    """A fresh SB3 model of the run: its algorithm and hyperparameters on the env's spaces."""
     from stable_baselines3.common.noise import NormalActionNoise
 
     hyper = dict(config.hyperparameters)
@@ -48,9 +51,27 @@ def _sb3_model(config: RunConfig, vec_env):
     if config.algo == "ppo" and "n_steps" in hyper:  # the thesis's 600 steps per fit, over all envs
         hyper["n_steps"] = max(1, hyper["n_steps"] // config.envs)
     try:
-        return sb3_class(config.algo)("MlpPolicy", vec_env, seed=config.seed, device="cpu", verbose=0, **hyper)
-    except (TypeError, ValueError) as error:
+        model = sb3_class(config.algo)("MlpPolicy", vec_env, seed=config.seed, device="cpu", verbose=0, **hyper)
+    except (TypeError, ValueError, AssertionError) as error:
         raise UsageError(f"bad --hyperparameters for {config.algo}: {error}") from None
+    return _quiet(model)
+
+
+def check_model(config: RunConfig, env) -> None:
+    """Build the run's model on `env` and drop it: SB3's own checks of the hyperparameters,
+    before the run's folder is made."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    new_model(config, DummyVecEnv([lambda: env]))
+
+
+def _quiet(model):
+    """The model with a logger that writes nothing: SB3's default makes an empty
+    /tmp/SB3-<date> folder per run (the run's own log is `training.train.epoch_log`)."""
+    from stable_baselines3.common.logger import Logger
+
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    return model
 
 
 def _sb3_saver(model, with_buffer: bool):
@@ -58,28 +79,34 @@ def _sb3_saver(model, with_buffer: bool):
         model.save(out / "model.zip.tmp")  # SB3 appends nothing to a name with a suffix
         os.replace(out / "model.zip.tmp", out / "model.zip")
         if with_buffer:
-            model.save_replay_buffer(out / "replay_buffer.pkl.tmp")
-            os.replace(out / "replay_buffer.pkl.tmp", out / "replay_buffer.pkl")
+            save_replay_buffer(model, out)
 
     return save
 
 
+def _resumed_model(config: RunConfig, out: Path, vec_env, trust: bool):
+    """The run's model from its folder (`training.train.sb3_files`), with its replay buffer when
+    that is as recent as the model."""
+    model = _quiet(load_model(config, out, vec_env, new_model, trust=trust))
+    if config.algo != "ppo":
+        saved = [out / name for name in (BUFFER, LEGACY_BUFFER) if (out / name).is_file()]
+        if saved and saved[0].stat().st_mtime < (out / "model.zip").stat().st_mtime:
+            print(f"--resume: the replay buffer in {out} is older than the model; continuing with an empty one")
+        else:
+            print(f"--resume: continuing with {load_replay_buffer(model, out, trust=trust)}")
+    return model
+
+
 def train_sb3(
-    config: RunConfig, out: Path, log: EpochLog, checkpoints: Checkpoints, resume: bool, progress: bool
-) -> None:
+    config: RunConfig, out: Path, log: EpochLog, checkpoints: Checkpoints, resume: bool, progress: bool,
+    trust: bool = False,
+) -> None:  # fmt: skip
+    """Train the run (`resume`: from its folder, `trust`: through SB3's unpickling load)."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     vec_env = _vector_env(config)
     off_policy = config.algo != "ppo"
-    if resume:
-        model = sb3_class(config.algo).load(out / "model.zip", env=vec_env, device="cpu")
-        buffer = out / "replay_buffer.pkl"
-        if off_policy and buffer.is_file() and buffer.stat().st_mtime >= (out / "model.zip").stat().st_mtime:
-            model.load_replay_buffer(buffer)
-        elif off_policy:
-            print(f"--resume: no replay buffer as recent as the model in {out}; continuing with an empty one")
-    else:
-        model = _sb3_model(config, vec_env)
+    model = _resumed_model(config, out, vec_env, trust) if resume else new_model(config, vec_env)
     # the replay buffer (100 MB for the thesis's 200k transitions) is written on Ctrl-C and at the
     # end, the model at every epoch: a killed run resumes with its model and an empty buffer
     save, save_all = _sb3_saver(model, False), _sb3_saver(model, off_policy)
@@ -101,6 +128,7 @@ def train_sb3(
             total_timesteps=config.timesteps - log.state.timesteps, callback=Epochs(), reset_num_timesteps=not resume
         )
     except KeyboardInterrupt:
+        log.finish()  # the interrupted epoch's steps as a row of their own
         checkpoints.save(save_all, log)
         raise
     finally:

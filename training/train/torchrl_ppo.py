@@ -20,6 +20,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from mg_envs.errors import CheckpointError, UsageError
 from training.train.epoch_log import EpochLog
 from training.train.run_config import RunConfig, make_env
 
@@ -97,10 +98,9 @@ def train_torchrl_ppo(config: RunConfig, out: Path, log: EpochLog, checkpoints, 
     observation_dim = env.observation_spec["observation"].shape[-1]
     action_dim = env.action_spec.shape[-1]
     actor, value = networks(observation_dim, action_dim, list(hyper.get("net_arch", [64, 64])))
-    saved = torch.load(out / "model.pt", weights_only=True) if resume else None
+    saved = saved_state(out) if resume else None
     if saved is not None:  # before the loss is built: it shares the networks' parameters
-        actor.load_state_dict(saved["actor"])
-        value.load_state_dict(saved["value"])
+        _load_states(out, {"actor": actor, "value": value}, saved)
     advantage = GAE(gamma=hyper["gamma"], lmbda=hyper.get("gae_lambda", 0.95), value_network=value, average_gae=True)
     loss = ClipPPOLoss(
         actor, value, clip_epsilon=hyper["clip_range"], entropy_coeff=hyper.get("ent_coef", 0.0),
@@ -108,7 +108,7 @@ def train_torchrl_ppo(config: RunConfig, out: Path, log: EpochLog, checkpoints, 
     )  # fmt: skip
     optimiser = torch.optim.Adam(loss.parameters(), lr=hyper["learning_rate"])
     if saved is not None:
-        optimiser.load_state_dict(saved["optimiser"])
+        _load_states(out, {"optimiser": optimiser}, saved)
     frames = int(hyper["n_steps"])
     remaining = config.timesteps - log.state.timesteps
     # the policy is a plain MLP: it needs none of the transforms (InitTracker) torchrl would add
@@ -147,6 +147,7 @@ def train_torchrl_ppo(config: RunConfig, out: Path, log: EpochLog, checkpoints, 
             collector.update_policy_weights_()
             checkpoints.save(save, log)
     except KeyboardInterrupt:
+        log.finish()  # the interrupted epoch's steps as a row of their own
         checkpoints.save(save, log)
         raise
     finally:
@@ -159,5 +160,32 @@ def train_torchrl_ppo(config: RunConfig, out: Path, log: EpochLog, checkpoints, 
 def load_actor(config: RunConfig, out: Path, observation_dim: int, action_dim: int):
     """The trained actor of a torchrl-ppo run, for `mg eval policy`."""
     actor, _ = networks(observation_dim, action_dim, list(config.hyperparameters.get("net_arch", [64, 64])))
-    actor.load_state_dict(torch.load(Path(out) / "model.pt", weights_only=True)["actor"])
+    _load_states(Path(out), {"actor": actor}, saved_state(Path(out)))
     return actor
+
+
+def saved_state(out: Path) -> dict:
+    """The run's `model.pt`, read with weights_only (`UsageError` for a missing, foreign or
+    pickled file)."""
+    from mg_policies.common.checkpoints import read_torch_file
+
+    try:
+        saved = read_torch_file(out / "model.pt")
+    except CheckpointError as error:
+        raise UsageError(f"the torchrl-ppo run's model: {error}") from None
+    keys = {"actor", "value", "optimiser"}
+    if not isinstance(saved, dict) or not keys <= set(saved):
+        found = sorted(saved) if isinstance(saved, dict) else type(saved).__name__
+        raise UsageError(f"{out / 'model.pt'} is not a torchrl-ppo run's model: it holds {found}, not {sorted(keys)}")
+    return saved
+
+
+def _load_states(out: Path, modules: dict, saved: dict) -> None:
+    """Each of `modules` (networks, the optimiser) from its entry of `saved` (`UsageError` if
+    the shapes or keys are another network's)."""
+    for name, module in modules.items():
+        try:
+            module.load_state_dict(saved[name])
+        except (RuntimeError, ValueError, KeyError, TypeError) as error:
+            message = str(error).splitlines()[0]
+            raise UsageError(f"{out / 'model.pt'}: its {name} does not fit this run's: {message}") from None

@@ -146,7 +146,7 @@ def test_bad_arguments_are_rejected():
         ArmEnv(robot, model, control="acceleration", control_dt=0.003)
     with pytest.raises(ValueError, match="max_joint_acceleration must be positive"):
         ArmEnv(robot, model, control="acceleration", control_dt=0.004, max_joint_acceleration=-1.0)
-    with pytest.raises(ValueError, match="at least 1 pixel"):
+    with pytest.raises(ValueError, match="must be an integer >= 1, got 0"):
         ArmEnv(robot, model, control="acceleration", control_dt=0.004, render_mode="rgb_array", width=0)
     with pytest.raises(ValueError, match="exceeds the offscreen buffer 1024 x 1024"):
         ArmEnv(robot, model, control="acceleration", control_dt=0.004, render_mode="rgb_array", width=1920)

@@ -98,7 +98,7 @@ def test_bad_arguments_are_rejected():
         S2VectorFieldEnv(render_mode="ansi")
     with pytest.raises(ValueError, match="valid shapes"):
         S2VectorFieldEnv(shape="Circle")
-    with pytest.raises(ValueError, match="at least 1 pixel"):
+    with pytest.raises(ValueError, match="must be an integer >= 1, got 0"):
         S2VectorFieldEnv(render_mode="rgb_array", height=0)
 
 

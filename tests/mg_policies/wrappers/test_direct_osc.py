@@ -57,7 +57,7 @@ def test_bad_uses_are_rejected():
         DirectOSC(gym.make("mg/SE2Peg-v0"))
     with pytest.raises(TypeError, match="action of the arm's joint accelerations"):
         DirectOSC(gym.make("mg/PickClutter-v0"))  # an ArmEnv whose action is a whole trajectory
-    with pytest.raises(ValueError, match="max_speed > 0"):
+    with pytest.raises(ValueError, match="max_speed must be a finite number > 0"):
         make(max_speed=0.0)
     env = make()
     env.reset(seed=0)

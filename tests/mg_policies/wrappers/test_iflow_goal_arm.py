@@ -121,3 +121,15 @@ def test_on_the_pour_an_offset_action_moves_the_cups_goal_in_se3(tmp_path):
     expected = env.unwrapped.goal_pose @ se3.exp(u).numpy()
     np.testing.assert_allclose(info["offset_goal"], expected, atol=1e-12)
     np.testing.assert_allclose(env.unwrapped.tip_pose(), expected, atol=2e-3)  # the cup settled there
+
+
+def test_the_arm_wrapper_pickles_and_its_copy_steps_the_same(checkpoint):
+    import pickle
+
+    env = IFlowGoal(gym.make(ENV_ID), checkpoint=checkpoint, inner_steps=3)
+    env.reset(seed=2)
+    copy = pickle.loads(pickle.dumps(env))
+    action = np.array([0.4, -0.2, 0.3], dtype=np.float32)
+    for _ in range(3):
+        first, second = env.step(action)[0], copy.step(action)[0]
+        assert all(np.array_equal(first[key], second[key]) for key in first)

@@ -130,7 +130,7 @@ def test_the_checkers_pass_and_bad_uses_are_rejected():
     for wrapper in (CEPVelocity, ResidualOSC):
         with pytest.raises(TypeError, match="drives mg/PuckHit-v0"):
             wrapper(gym.make("mg/CageReach-v0"))
-    with pytest.raises(ValueError, match="max_speed must be > 0"):
+    with pytest.raises(ValueError, match="max_speed must be a finite number > 0"):
         CEPVelocity(gym.make("mg/PuckHit-v0"), max_speed=0.0)
     with pytest.raises(TypeError, match="unexpected keyword"):
         CEPVelocity(gym.make("mg/PuckHit-v0"), energies={"horizn": 0.1})

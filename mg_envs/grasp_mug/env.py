@@ -11,14 +11,13 @@ from typing import Any
 import gymnasium as gym
 import mujoco
 import numpy as np
-import torch
 
 from mg_envs.core.rendering import SceneRenderer, check_image_size, check_render_mode
 from mg_envs.core.validation import integer, validated_action
 from mg_envs.grasp_mug.family import RANGES, mug_family, split
 from mg_envs.grasp_mug.grasp_check import CLOSE_S, HOLD_S, LIFT_S, SHAKE_S, GraspChecker
 from mg_envs.grasp_mug.mug import HANDLE_STYLES, MugShape
-from mg_envs.lie import so3
+from mg_envs.lie.numpy_fast import so3_exp, so3_log
 
 MAX_FAMILY_SIZE = 10_000  # mugs drawn when the env is made: 10,000 take a few seconds
 REACH = 0.25  # m
@@ -59,7 +58,7 @@ def action_to_pose(action: np.ndarray, mug: MugShape) -> np.ndarray:
     reference = reference_pose(mug)
     pose = np.eye(4)
     pose[:3, 3] = reference[:3, 3] + REACH * action[:3]
-    pose[:3, :3] = so3.exp(torch.as_tensor(math.pi * action[3:])).numpy() @ reference[:3, :3]
+    pose[:3, :3] = so3_exp(math.pi * action[3:]) @ reference[:3, :3]
     return pose
 
 
@@ -67,7 +66,7 @@ def pose_to_action(pose: np.ndarray, mug: MugShape) -> np.ndarray:
     """The action of a palm pose (4x4, mug frame), the inverse of `action_to_pose`; positions
     beyond its reach are moved to its edge."""
     pose, reference = np.asarray(pose, dtype=float), reference_pose(mug)
-    rotation = so3.log(torch.as_tensor(pose[:3, :3] @ reference[:3, :3].T)).numpy()
+    rotation = so3_log(pose[:3, :3] @ reference[:3, :3].T)
     action = np.concatenate([(pose[:3, 3] - reference[:3, 3]) / REACH, rotation / math.pi])
     return np.clip(action, -1.0, 1.0).astype(np.float32)
 

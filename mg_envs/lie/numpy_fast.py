@@ -9,8 +9,9 @@ keeps them equal to it (to ~1e-12; ``quaternion_angle``: to the conditioning of 
 * ``s2_distance(a, b)``: ``mg_envs.lie.s2.distance``;
 * ``quaternion_angle(quat_a, quat_b)``: ``mg_envs.lie.so3.distance`` of the rotation matrices
   ``so3.from_quaternion``; quaternions are (w, x, y, z), as MuJoCo's.
-* for one SE(3) pose (a field query's chart, `mg_policies.iflow.fast_field`), not batched:
-  ``so3_log(R)``, ``se3_log(T)``, ``se3_right_jacobian(xi)``: ``so3.log``, ``se3.log`` and
+* for one pose (a field query's chart, `mg_policies.iflow.fast_field`; the grasp env's palm,
+  `mg_envs.grasp_mug.env`), not batched: ``so3_exp(phi)``, ``so3_log(R)``, ``se3_log(T)``,
+  ``se3_right_jacobian(xi)``: ``so3.exp``, ``so3.log``, ``se3.log`` and
   ``se3.right_jacobian``, with the same series near θ = 0 (``mg_envs.lie._series``) and the
   same branch near θ = π.
 
@@ -25,7 +26,7 @@ import numpy as np
 
 from mg_envs.lie import _series
 
-__all__ = ["quaternion_angle", "s2_distance", "s2_step", "se3_log", "se3_right_jacobian", "so3_log"]
+__all__ = ["quaternion_angle", "s2_distance", "s2_step", "se3_log", "se3_right_jacobian", "so3_exp", "so3_log"]
 EPS = sys.float_info.epsilon
 
 
@@ -116,6 +117,13 @@ def _hat(v: np.ndarray) -> np.ndarray:
 def _quadratic(phi: np.ndarray, c1: float, c2: float) -> np.ndarray:
     K = _hat(phi)
     return np.eye(3) + c1 * K + c2 * (K @ K)
+
+
+def so3_exp(phi: np.ndarray) -> np.ndarray:
+    """``so3.exp``: Rodrigues, Exp(φ) = I + sinc(θ)·φ^ + versinc(θ)·φ^², θ = |φ|."""
+    phi = np.asarray(phi, dtype=float)
+    t2 = float(phi @ phi)
+    return _quadratic(phi, _sinc(t2), _versinc(t2))
 
 
 def so3_log(R: np.ndarray) -> np.ndarray:

@@ -87,3 +87,24 @@ def test_pick_clutter_refuses_a_second_pick_until_reset():
         env.unwrapped.step(env.action_space.sample())
     env.reset(seed=1)
     env.unwrapped.step(np.zeros(env.action_space.shape))  # a new episode steps again
+
+
+GRASP_RENDERING_RSS = """
+import gymnasium as gym, mg_envs
+env = gym.make("mg/GraspMug-v0", mugs="all", render_mode="rgb_array")
+for seed in range(200):
+    env.reset(seed=seed)
+    env.render()
+env.close()
+print(next(line for line in open("/proc/self/status") if line.startswith("VmHWM")).split()[1])
+"""
+
+
+@pytest.mark.slow  # 200 renders, about a minute: .ci/run's second pass
+def test_grasp_mug_rendering_200_resets_of_all_40_mugs_stays_within_500_mb():
+    import subprocess
+    import sys
+
+    peak_kb = int(subprocess.run([sys.executable, "-c", GRASP_RENDERING_RSS], capture_output=True, text=True,
+                                 check=True).stdout.split()[-1])  # fmt: skip
+    assert peak_kb < 500 * 1024, f"peak RSS {peak_kb / 1024:.0f} MB"

@@ -144,3 +144,18 @@ def test_numpy_fast_does_not_import_torch():
     """The env hot loops import it without paying for torch (checked in a fresh interpreter)."""
     code = "import sys, mg_envs.lie.numpy_fast; assert 'torch' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+@SETTINGS
+@given(SEEDS)
+def test_so3_exp_equals_torchs_for_angles_from_zero_to_pi(seed):
+    generator = torch.Generator().manual_seed(seed)
+    axis = torch.randn(N, 3, generator=generator, dtype=DTYPE)
+    axis = axis / axis.norm(dim=-1, keepdim=True)
+    angles = torch.cat([torch.zeros(5, dtype=DTYPE), torch.logspace(-12, -3, 45, dtype=DTYPE),
+                        torch.rand(N - 100, generator=generator, dtype=DTYPE) * math.pi,
+                        math.pi - torch.logspace(-12, -3, 45, dtype=DTYPE), torch.full((5,), math.pi, dtype=DTYPE)])  # fmt: skip
+    phis = angles[:, None] * axis
+    expected = so3.exp(phis).numpy()
+    found = np.stack([numpy_fast.so3_exp(phi) for phi in phis.numpy()])
+    np.testing.assert_allclose(found, expected, rtol=0, atol=4 * EPS)

@@ -25,9 +25,9 @@ same, only slower (far from its data a field can ask for metres per second); in 
 space the bounds apply to the position's speed and to the angles' rates.
 
 `actions(envs)` serves many envs with one batched field query (evaluations step their
-episodes in lockstep). A bounded stable field on SE(3) is queried through its numpy snapshot
+episodes in lockstep). A bounded stable field on SE(3) is queried through its compiled snapshot
 `FastSE3Field` instead, one pose at a time (equal to the float64 torch field to ~1e-12, and
-~10x faster than torch at the control loop's one pose); the snapshot is taken when the policy
+~40x faster than torch at the control loop's one pose); the snapshot is taken when the policy
 is made.
 """
 
@@ -170,7 +170,7 @@ def _within_speed_limits(twists: np.ndarray, linear: float, angular: float) -> n
 
 
 def _fast_field(field: torch.nn.Module) -> FastSE3Field | None:
-    """The numpy snapshot of a bounded stable field on SE(3), None for other fields."""
+    """The compiled snapshot of a bounded stable field on SE(3), None for other fields."""
     if (
         isinstance(field, StableVectorField)
         and isinstance(field.chart, SE3Chart)

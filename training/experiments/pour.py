@@ -24,7 +24,7 @@ held-out demonstrations) go to the JSON's `meta["fit_quality"]`.
 
 Models, fitted with the same data, iterations and seed:
 - `se3-bounded`: the stable field on SE(3) through the bounded flow (Eqs. 3.19-3.27, 10
-  Euler steps), executed by operational-space control (its numpy snapshot `FastSE3Field`);
+  Euler steps), executed by operational-space control (its compiled snapshot `FastSE3Field`);
 - `se3-coupling`: the same stable field through an affine coupling INN on R⁶ (the thesis's
   "vanilla INN", not confined to the first cover), by operational-space control;
 - `euler`: the stable field with the bounded flow on R⁶ of the cup's position and roll, pitch,
@@ -62,8 +62,8 @@ ENV_ID = "mg/SE3Pour-v0"
 # 2.6 rad of the goal's (30 demonstrations of seed 0)
 SE3_HALF_EXTENTS = (1.5, 1.5, 1.5)
 EULER_HALF_EXTENTS = (1.5, 1.5, 1.5, 2 * np.pi, 2 * np.pi, 2 * np.pi)
-# Euler steps of both bounded flows: 10 keep one SE(3) query of the numpy snapshot at ~0.35 ms
-# (`mg bench iflow`, bounded-numpy), within the 10 ms control step with OSC and physics
+# Euler steps of both bounded flows: 10 keep one SE(3) query of the compiled snapshot well under
+# a millisecond (`mg bench iflow`, bounded-compiled), within the 10 ms control step
 BOUNDED_STEPS = 10
 
 

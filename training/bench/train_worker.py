@@ -65,7 +65,8 @@ def measure(request: dict) -> dict:
     if "learning_starts" in config.hyperparameters:
         config.hyperparameters["learning_starts"] = 0  # time the updates; the warm-up is the env-alone figure
     vec_env = sb3._vector_env(config)
-    model = sb3._sb3_model(config, vec_env)
+    new_model = getattr(sb3, "new_model", None) or sb3._sb3_model  # its name in trees before 2141cb3
+    model = new_model(config, vec_env)
     start = time.perf_counter()
     model.learn(total_timesteps=request["steps"])  # PPO: whole rollouts, maybe more steps than asked
     train_seconds = time.perf_counter() - start

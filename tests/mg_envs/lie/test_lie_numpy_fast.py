@@ -152,9 +152,10 @@ def test_so3_exp_equals_torchs_for_angles_from_zero_to_pi(seed):
     generator = torch.Generator().manual_seed(seed)
     axis = torch.randn(N, 3, generator=generator, dtype=DTYPE)
     axis = axis / axis.norm(dim=-1, keepdim=True)
-    angles = torch.cat([torch.zeros(5, dtype=DTYPE), torch.logspace(-12, -3, 45, dtype=DTYPE),
-                        torch.rand(N - 100, generator=generator, dtype=DTYPE) * math.pi,
-                        math.pi - torch.logspace(-12, -3, 45, dtype=DTYPE), torch.full((5,), math.pi, dtype=DTYPE)])  # fmt: skip
+    small = torch.logspace(-12, -3, 45, dtype=DTYPE)
+    uniform = torch.rand(N - 100, generator=generator, dtype=DTYPE) * math.pi
+    ends = [torch.zeros(5, dtype=DTYPE), torch.full((5,), math.pi, dtype=DTYPE)]
+    angles = torch.cat([ends[0], small, uniform, math.pi - small, ends[1]])
     phis = angles[:, None] * axis
     expected = so3.exp(phis).numpy()
     found = np.stack([numpy_fast.so3_exp(phi) for phi in phis.numpy()])

@@ -7,7 +7,7 @@ import pytest
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 import mg_envs  # noqa: F401
-from mg_policies.vector import BatchedDummyVecEnv, Lockstep, make_batched
+from mg_policies.vector import BatchedDummyVecEnv, Lockstep, SubprocBatchedVecEnv, make_batched
 from mg_policies.wrappers import structured_wrapper
 
 # (id, wrapper, env kwargs, agent steps): time limits short enough that episodes end inside an
@@ -78,6 +78,46 @@ def test_the_sb3_vec_env_steps_as_sb3s_dummy_vec_env():
                 assert_same(a["terminal_observation"], b["terminal_observation"])
                 ends += 1
     assert ends >= N
+
+
+def make_flat_puck_cep():
+    env = structured_wrapper("cep", gym.make("mg/PuckHit-v0", reward="r3", max_episode_steps=35))
+    return Lockstep(gym.wrappers.FlattenObservation(env))
+
+
+def test_batched_groups_in_worker_processes_step_as_one_batched_vec_env():
+    """Five envs in two processes (groups of 2 and 3): the same observations, rewards, dones,
+    terminal observations and per-env attributes as one BatchedDummyVecEnv of all five."""
+    stacked = SubprocBatchedVecEnv([make_flat_puck_cep] * 5, processes=2)
+    single = BatchedDummyVecEnv([make_flat_puck_cep] * 5)
+    try:
+        assert [len(group) for group in stacked.groups] == [2, 3]
+        for vec in (stacked, single):
+            vec.seed(11)
+        assert_same(stacked.reset(), single.reset())
+        rng, ends = np.random.default_rng(2), 0
+        for _ in range(10):
+            action = rng.uniform(-1, 1, (5, 3)).astype(np.float32)
+            (obs_a, reward_a, done_a, info_a), (obs_b, reward_b, done_b, info_b) = (stacked.step(action),
+                                                                                    single.step(action))  # fmt: skip
+            assert_same(obs_a, obs_b)
+            assert_same(reward_a, reward_b)
+            assert_same(done_a, done_b)
+            for a, b in zip(info_a, info_b):
+                assert a.keys() == b.keys()
+                if "terminal_observation" in a:
+                    assert_same(a["terminal_observation"], b["terminal_observation"])
+                    ends += 1
+        assert ends >= 5
+        assert stacked.get_attr("inner_steps", indices=[4, 0]) == single.get_attr("inner_steps", indices=[4, 0])
+        stacked.set_attr("probe", 3, indices=[1, 3])
+        assert stacked.get_attr("probe", indices=[3, 1]) == [3, 3] and stacked.has_attr("inner_steps")
+        assert stacked.env_method("get_wrapper_attr", "inner_steps") == [10] * 5
+    finally:
+        stacked.close()
+        single.close()
+    with pytest.raises(ValueError, match="processes must be an integer >= 1"):
+        SubprocBatchedVecEnv([make_flat_puck_cep], processes=0)
 
 
 def test_lockstep_needs_a_structured_policy_and_steps_only_with_its_vector_env():

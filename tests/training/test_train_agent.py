@@ -158,19 +158,23 @@ def test_sb3_with_two_envs_in_subprocesses_counts_both_envs_steps(tmp_path):
 
 @pytest.mark.slow  # two trainings end to end: .ci/run's second pass
 def test_batched_envs_train_the_agent_that_subprocess_envs_train(tmp_path):
-    """The same run with --vectorization batched and subprocess: the same experience, so the
-    same learning curve (returns to float32: SB3's in-process vec envs keep rewards in float32,
-    its subprocess one in float64)."""
+    """The same run with --vectorization batched, subprocess and batched-subprocess: the same
+    experience, so the same learning curve (returns to float32 against subprocess: SB3's
+    in-process vec envs keep rewards in float32, its subprocess one in float64)."""
     common = ["train", "mg/PuckHit-v0", "--algo", "ppo", "--wrapper", "cep", "--envs", "2", "--timesteps", "600",
               "--epoch-steps", "300", "--env-kwargs", '{"max_episode_steps": 1500}']  # fmt: skip
-    for mode in ("batched", "subprocess"):
+    for mode in ("batched", "subprocess", "batched-subprocess"):
         main([*common, "--vectorization", mode, "--out", str(tmp_path / mode)])
-    batched, subprocess = (read_progress(tmp_path / mode / "progress.csv") for mode in ("batched", "subprocess"))
+    batched, subprocess, stacked = (read_progress(tmp_path / mode / "progress.csv")
+                                    for mode in ("batched", "subprocess", "batched-subprocess"))  # fmt: skip
+    for row in (*batched, *stacked):  # the batched groups in worker processes: the same run exactly
+        row.pop("wall_s")
+    assert stacked == batched
     assert len(batched) == len(subprocess) == 2
     for ours, theirs in zip(batched, subprocess):
         for column in ("return_mean", "discounted_return_mean"):
             assert ours.pop(column) == pytest.approx(theirs.pop(column), rel=1e-6)
-        ours.pop("wall_s"), theirs.pop("wall_s")
+        theirs.pop("wall_s")
         assert ours == theirs
     assert sum(row["episodes"] for row in batched) == 4  # 150 agent steps an episode, 300 in each env
     assert json.loads((tmp_path / "batched" / "run.json").read_text())["vectorization"] == "batched"

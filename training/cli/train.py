@@ -108,7 +108,7 @@ def add_train_agent(trainers) -> None:
         choices=VECTORIZATIONS,
         default="subprocess",
         help="subprocess: one env per process; batched: all in this one, their structured policy solved for all "
-        "at once (needs --wrapper; SB3's algorithms)",
+        "at once (needs --wrapper; SB3's algorithms); batched-subprocess: batched groups, one process per core",
     )
     agent.add_argument(
         "--epoch-steps", type=positive_int, default=3000, help="agent steps per logged epoch (default 3000)"

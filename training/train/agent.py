@@ -48,7 +48,7 @@ def train_agent(
         raise UsageError(f"unknown --algo {config.algo!r}; choose from {list(ALGOS)}")
     if config.vectorization not in VECTORIZATIONS:
         raise UsageError(f"unknown --vectorization {config.vectorization!r}; choose from {list(VECTORIZATIONS)}")
-    if config.vectorization == "batched" and (config.wrapper == "none" or config.algo == "torchrl-ppo"):
+    if config.vectorization.startswith("batched") and (config.wrapper == "none" or config.algo == "torchrl-ppo"):
         raise UsageError("--vectorization batched steps the envs of a structured policy (--wrapper), for SB3's algos")
     if config.algo == "torchrl-ppo" and importlib.util.find_spec("torchrl") is None:
         raise UsageError("--algo torchrl-ppo needs torchrl: pip install 'mg[torchrl]' (pip install -e '.[torchrl]')")

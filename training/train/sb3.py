@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import os
 from pathlib import Path
@@ -25,18 +26,22 @@ from training.train.sb3_files import (
 
 def _vector_env(config: RunConfig):
     """The run's `--envs` envs: `--vectorization subprocess` one per process (in this process
-    when there is one), `batched` all here, stepped in lockstep (`mg_policies.vector`)."""
+    when there is one), `batched` all here, stepped in lockstep (`mg_policies.vector`),
+    `batched-subprocess` in lockstep groups, one worker process per core (at most one per env)."""
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    from mg_policies.vector import BatchedDummyVecEnv, Lockstep
+    from mg_policies.vector import BatchedDummyVecEnv, Lockstep, SubprocBatchedVecEnv
 
-    make_one = functools.partial(make_env, config)
-    if config.vectorization == "batched":
+    make_one, vec_kwargs = functools.partial(make_env, config), {}
+    if config.vectorization == "batched-subprocess" and config.envs > 1:
+        make_one, vec_cls = (lambda: Lockstep(make_env(config))), SubprocBatchedVecEnv
+        vec_kwargs = {"processes": min(os.cpu_count() or 1, config.envs)}
+    elif config.vectorization.startswith("batched"):
         make_one, vec_cls = (lambda: Lockstep(make_env(config))), BatchedDummyVecEnv
     else:
         vec_cls = SubprocVecEnv if config.envs > 1 else DummyVecEnv
-    return make_vec_env(make_one, n_envs=config.envs, seed=config.seed, vec_env_cls=vec_cls)
+    return make_vec_env(make_one, n_envs=config.envs, seed=config.seed, vec_env_cls=vec_cls, vec_env_kwargs=vec_kwargs)
 
 
 def new_model(config: RunConfig, vec_env):
@@ -58,11 +63,11 @@ def new_model(config: RunConfig, vec_env):
 
 
 def check_model(config: RunConfig, env) -> None:
-    """Build the run's model on `env` and drop it: SB3's own checks of the hyperparameters,
-    before the run's folder is made."""
+    """Build the run's model on `env` alone and drop it: SB3's own checks of the
+    hyperparameters, before the run's folder is made."""
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    new_model(config, DummyVecEnv([lambda: env]))
+    new_model(dataclasses.replace(config, envs=1), DummyVecEnv([lambda: env]))
 
 
 def _quiet(model):

@@ -62,13 +62,19 @@ def test_the_sb3_vec_env_steps_as_sb3s_dummy_vec_env():
         return gym.wrappers.FlattenObservation(env)
 
     batched, plain = BatchedDummyVecEnv([lambda: Lockstep(make())] * N), DummyVecEnv([make] * N)
-    for vec in (batched, plain):
-        vec.seed(3)
-    assert_same(batched.reset(), plain.reset())
-    rng, ends = np.random.default_rng(1), 0
-    for _ in range(10):
-        action = rng.uniform(-1, 1, (N, 3)).astype(np.float32)
-        (obs_a, reward_a, done_a, info_a), (obs_b, reward_b, done_b, info_b) = batched.step(action), plain.step(action)
+    assert steps_the_same(batched, plain, seed=3, steps=10) >= N
+
+
+def steps_the_same(first, second, seed: int, steps: int) -> int:
+    """Seed and reset two SB3 vec envs, step both with the same random actions and check the
+    same observations, rewards, dones, info keys and terminal observations; the episodes ended."""
+    for vec in (first, second):
+        vec.seed(seed)
+    assert_same(first.reset(), second.reset())
+    rng, ends = np.random.default_rng(seed), 0
+    for _ in range(steps):
+        action = rng.uniform(-1, 1, (first.num_envs, *first.action_space.shape)).astype(np.float32)
+        (obs_a, reward_a, done_a, info_a), (obs_b, reward_b, done_b, info_b) = first.step(action), second.step(action)
         assert_same(obs_a, obs_b)
         assert_same(reward_a, reward_b)
         assert_same(done_a, done_b)
@@ -77,7 +83,7 @@ def test_the_sb3_vec_env_steps_as_sb3s_dummy_vec_env():
             if "terminal_observation" in a:
                 assert_same(a["terminal_observation"], b["terminal_observation"])
                 ends += 1
-    assert ends >= N
+    return ends
 
 
 def make_flat_puck_cep():
@@ -92,23 +98,7 @@ def test_batched_groups_in_worker_processes_step_as_one_batched_vec_env():
     single = BatchedDummyVecEnv([make_flat_puck_cep] * 5)
     try:
         assert [len(group) for group in stacked.groups] == [2, 3]
-        for vec in (stacked, single):
-            vec.seed(11)
-        assert_same(stacked.reset(), single.reset())
-        rng, ends = np.random.default_rng(2), 0
-        for _ in range(10):
-            action = rng.uniform(-1, 1, (5, 3)).astype(np.float32)
-            (obs_a, reward_a, done_a, info_a), (obs_b, reward_b, done_b, info_b) = (stacked.step(action),
-                                                                                    single.step(action))  # fmt: skip
-            assert_same(obs_a, obs_b)
-            assert_same(reward_a, reward_b)
-            assert_same(done_a, done_b)
-            for a, b in zip(info_a, info_b):
-                assert a.keys() == b.keys()
-                if "terminal_observation" in a:
-                    assert_same(a["terminal_observation"], b["terminal_observation"])
-                    ends += 1
-        assert ends >= 5
+        assert steps_the_same(stacked, single, seed=11, steps=10) >= 5
         assert stacked.get_attr("inner_steps", indices=[4, 0]) == single.get_attr("inner_steps", indices=[4, 0])
         stacked.set_attr("probe", 3, indices=[1, 3])
         assert stacked.get_attr("probe", indices=[3, 1]) == [3, 3] and stacked.has_attr("inner_steps")

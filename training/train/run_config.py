@@ -20,8 +20,9 @@ from mg_envs.task import ALGORITHMS, task_of
 from training.output_paths import write_atomically
 from training.train.hyperparameters import check_hyperparameters
 
-# how --envs N envs step: each in a process of its own (one env in the trainer's process), or
-# together in the trainer's process, their structured policies solved in one call per inner step
+# how --envs N envs step: each in a process of its own (one env in the trainer's process),
+# together in the trainer's process, their structured policies solved in one call per inner step,
+# or in such batched groups, one worker process per core
 VECTORIZATIONS = ("subprocess", "batched", "batched-subprocess")
 ALGOS = ALGORITHMS  # what --algo takes: the SB3 algorithms (ppo, sac, td3, ddpg) and torchrl-ppo
 TORCHRL_DEFAULTS = {  # SB3's PPO defaults, 128-128 networks

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from mg_envs.errors import UsageError
 from training.train.epoch_log import EpochLog, LogState
+from training.train.run_config import read_json_object
 
 
 class Checkpoints:
@@ -30,12 +31,7 @@ class Checkpoints:
         path = self.out / "state.json"
         if not path.is_file():
             raise UsageError(f"--resume: {self.out} has no checkpoint (state.json) to resume from")
-        try:
-            document = json.loads(path.read_text())
-        except (UnicodeDecodeError, json.JSONDecodeError) as error:
-            raise UsageError(f"--resume: {path} is not JSON: {error}") from None
-        if not isinstance(document, dict):
-            raise UsageError(f"--resume: {path} holds a {type(document).__name__}, not a JSON object")
+        document = read_json_object(path, "--resume: ")
         state = {key: value for key, value in document.items() if key in LogState.__dataclass_fields__}
         for key, value in state.items():
             number = isinstance(value, (int, float)) and not isinstance(value, bool)

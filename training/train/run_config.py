@@ -62,12 +62,7 @@ class RunConfig:
         path = Path(out) / "run.json"
         if not path.is_file():
             raise UsageError(f"{out} holds no run.json: it is not the folder of an `mg train` run")
-        try:
-            document = json.loads(path.read_text())
-        except (UnicodeDecodeError, json.JSONDecodeError) as error:
-            raise UsageError(f"{path} is not JSON: {error}") from None
-        if not isinstance(document, dict):
-            raise UsageError(f"{path} holds a {type(document).__name__}, not the JSON object `mg train` writes")
+        document = read_json_object(path)
         unknown = sorted(set(document) - set(cls.__dataclass_fields__))
         missing = sorted({"env_id", "algo"} - set(document))
         if unknown or missing:
@@ -98,6 +93,18 @@ class RunConfig:
             raise UsageError(
                 f"{path}: unknown vectorization {self.vectorization!r}; choose from {list(VECTORIZATIONS)}"
             )
+
+
+def read_json_object(path: Path, prefix: str = "") -> dict[str, Any]:
+    """The JSON object of a run folder's file (`run.json`, `state.json`); `UsageError`, its
+    message led by `prefix`, for a file that is not JSON or holds something else."""
+    try:
+        document = json.loads(path.read_text())
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise UsageError(f"{prefix}{path} is not JSON: {error}") from None
+    if not isinstance(document, dict):
+        raise UsageError(f"{prefix}{path} holds a {type(document).__name__}, not the JSON object `mg train` writes")
+    return document
 
 
 def default_hyperparameters(algo: str, env_id: str) -> dict[str, Any]:

@@ -159,4 +159,5 @@ def test_so3_exp_equals_torchs_for_angles_from_zero_to_pi(seed):
     phis = angles[:, None] * axis
     expected = so3.exp(phis).numpy()
     found = np.stack([numpy_fast.so3_exp(phi) for phi in phis.numpy()])
-    np.testing.assert_allclose(found, expected, rtol=0, atol=4 * EPS)
+    # the products of phi^ sum in another order than torch's: up to 7 eps in 150,000 random rotations
+    np.testing.assert_allclose(found, expected, rtol=0, atol=16 * EPS)

@@ -100,6 +100,7 @@ nav:
       - Planar LASA (lasa-2d): results/lasa-2d.md
       - SE(2) peg-in-hole (peg): results/peg.md
       - SE(3) pouring (pour): results/pour.md
+      - Real demonstrations (demos): results/demos.md
       - Puck hitting (puck-rl): results/puck-rl.md
       - Grasping mugs (grasp): results/grasp.md
       - Picking amidst clutter (pick): results/pick.md

@@ -241,6 +241,7 @@ def test_the_docs_hold_the_commands_of_every_experiment():
     experiments = {name for task in TASKS.values() for name in task.experiments}
     assert {f"eval {name}" for name in experiments} <= commands
     tools = {"bench cep", "bench env", "bench iflow", "bench grasp-sampling", "train iflow", "train grasp-dif"}
+    tools.add("eval demos")
     assert tools <= commands
 
 

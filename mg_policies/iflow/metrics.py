@@ -9,16 +9,20 @@ goal, where the LASA shapes live; thesis Sec. 3.4.1, Fig. 3.8):
   consecutive point pairs, Khansari-Zadeh & Billard's swept-area error);
 - `dtw`: dynamic-time-warping distance (sum of point distances along the optimal alignment);
 - `seds_velocity_error`: the velocity error of SEDS (Khansari-Zadeh & Billard 2011), used for
-  the Euclidean iFlow on LASA.
+  the Euclidean iFlow on LASA;
+- `frechet`: the discrete Fréchet distance (the largest point distance along the best alignment);
+- `shape_error`: the timing-free path error, both paths resampled at equal arc-length steps.
 
-`instability_pct` rolls the field out from many starts and counts those that do not reach the
-goal.
+`reproduce` integrates a field from starts on any chart; `instability_pct` rolls the field
+out from many starts and counts those that do not reach the goal.
 """
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
 
+import numba
 import numpy as np
 import torch
 
@@ -49,20 +53,28 @@ def swept_area(reproduction: np.ndarray, demonstration: np.ndarray) -> float:
     return float(np.sum(np.abs(signed)))
 
 
+@numba.njit(cache=True)
+def _dtw_total(cost: np.ndarray) -> float:
+    """The last entry of DTW's table over the (T, S) point distances."""
+    rows, columns = cost.shape
+    previous = np.full(columns + 1, np.inf)
+    previous[0] = 0.0
+    current = np.empty(columns + 1)
+    for i in range(rows):
+        current[0] = np.inf
+        for j in range(1, columns + 1):
+            diagonal_or_up = min(previous[j - 1], previous[j]) + cost[i, j - 1]
+            current[j] = min(diagonal_or_up, current[j - 1] + cost[i, j - 1])
+        previous, current = current, previous
+    return previous[columns]
+
+
 def dtw(reproduction: np.ndarray, demonstration: np.ndarray) -> float:
     """Dynamic-time-warping distance: min over monotone alignments of Σ ‖a_i − b_j‖."""
     a, b = np.asarray(reproduction, dtype=float), np.asarray(demonstration, dtype=float)
     if a.ndim != 2 or b.ndim != 2 or a.shape[1] != b.shape[1]:
         raise ValueError(f"expected (T, d) and (S, d) arrays, got {a.shape} and {b.shape}")
-    cost = np.linalg.norm(a[:, None, :] - b[None, :, :], axis=-1)
-    total = np.full((len(a) + 1, len(b) + 1), np.inf)
-    total[0, 0] = 0.0
-    for i in range(1, len(a) + 1):  # one row at a time: the inner minimum is a running scan
-        row = cost[i - 1]
-        diagonal_or_up = np.minimum(total[i - 1, :-1], total[i - 1, 1:]) + row
-        for j in range(1, len(b) + 1):
-            total[i, j] = min(diagonal_or_up[j - 1], total[i, j - 1] + row[j - 1])
-    return float(total[-1, -1])
+    return float(_dtw_total(np.linalg.norm(a[:, None, :] - b[None, :, :], axis=-1)))
 
 
 def seds_velocity_error(
@@ -77,6 +89,20 @@ def seds_velocity_error(
 
 
 VelocityField = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]
+
+
+def reproduce(field, starts: np.ndarray, goal: np.ndarray, dt: float, steps: int) -> np.ndarray:
+    """The field's paths (N, steps + 1, ...) from `starts` (N, ...) by its chart's retraction
+    (``chart.retract``, every chart), in float64."""
+    field = copy.deepcopy(field).double()
+    x = torch.as_tensor(np.asarray(starts), dtype=torch.float64)
+    target = torch.as_tensor(np.asarray(goal), dtype=torch.float64).expand_as(x)
+    path = [x]
+    with torch.no_grad():
+        for _ in range(steps):
+            x = field.chart.retract(x, field.velocity(x, target), dt)
+            path.append(x)
+    return torch.stack(path, dim=1).numpy()
 
 
 @torch.no_grad()
@@ -121,3 +147,47 @@ def instability_pct(
     final = rollout_s2(velocity, points, goal, dt, round(horizon_s / dt))[:, -1]
     failed = s2.distance(final, goal.expand_as(final)) > tolerance
     return float(100.0 * failed.double().mean())
+
+
+@numba.njit(cache=True)
+def _frechet_coupling(cost: np.ndarray) -> float:
+    """The last entry of the discrete Fréchet table over the (T, S) point distances."""
+    rows, columns = cost.shape
+    previous = np.empty(columns)
+    current = np.empty(columns)
+    previous[0] = cost[0, 0]
+    for j in range(1, columns):  # row 0: only moves along b
+        previous[j] = max(previous[j - 1], cost[0, j])
+    for i in range(1, rows):
+        current[0] = max(previous[0], cost[i, 0])
+        for j in range(1, columns):
+            current[j] = max(min(previous[j - 1], previous[j], current[j - 1]), cost[i, j])
+        previous, current = current, previous
+    return previous[columns - 1]
+
+
+def frechet(reproduction: np.ndarray, demonstration: np.ndarray) -> float:
+    """Discrete Fréchet distance (Eiter & Mannila 1994): min over monotone alignments of the
+    largest ‖a_i − b_j‖ along it."""
+    a, b = np.asarray(reproduction, dtype=float), np.asarray(demonstration, dtype=float)
+    if a.ndim != 2 or b.ndim != 2 or a.shape[1] != b.shape[1]:
+        raise ValueError(f"expected (T, d) and (S, d) arrays, got {a.shape} and {b.shape}")
+    return float(_frechet_coupling(np.linalg.norm(a[:, None, :] - b[None, :, :], axis=-1)))
+
+
+def arc_length_resample(path: np.ndarray, count: int = 100) -> np.ndarray:
+    """(count, d) points at equal arc-length steps along the polyline ``path`` (T, d): its shape
+    whatever its timing (a path that never moves gives its first point ``count`` times)."""
+    path = np.asarray(path, dtype=float)
+    length = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+    if length[-1] <= 0:
+        return np.repeat(path[:1], count, axis=0)
+    s = np.linspace(0.0, length[-1], count)
+    return np.stack([np.interp(s, length, path[:, k]) for k in range(path.shape[1])], axis=1)
+
+
+def shape_error(reproduction: np.ndarray, demonstration: np.ndarray, count: int = 100) -> float:
+    """Timing-free path error: the mean distance between the two paths resampled at ``count``
+    equal arc-length steps (``arc_length_resample``)."""
+    a, b = arc_length_resample(reproduction, count), arc_length_resample(demonstration, count)
+    return float(np.mean(np.linalg.norm(a - b, axis=1)))

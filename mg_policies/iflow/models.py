@@ -20,18 +20,25 @@ MODELS = ("bounded", "coupling", "kernel", "mlp")
 # Euler steps of the bounded flow (5 in the authors' code; why 20: docs/results/design_choices.md)
 BOUNDED_STEPS = 20
 STRETCH_UNITS = 16
+BOUNDED_HIDDEN = 128  # units per hidden layer of the bounded flow's network
 
 
 def build_field(
-    chart: Chart, model: str, steps: int = BOUNDED_STEPS, seed: int = 0
+    chart: Chart, model: str, steps: int = BOUNDED_STEPS, seed: int = 0, hidden: int = BOUNDED_HIDDEN
 ) -> StableVectorField | MLPVectorField:
-    """A fresh field of the named model on `chart` (module docstring)."""
+    """A fresh field of the named model on `chart` (module docstring); `hidden` is the width of
+    the bounded flow's network (the others keep their own)."""
     if model == "mlp":
         return MLPVectorField(chart, seed=seed)
     ball_cover = getattr(chart, "ball_cover", False)
     flows = {
         "bounded": lambda: BoundedFlow(
-            chart, steps=steps, time_dependent=True, stretch_units=STRETCH_UNITS if ball_cover else 0, seed=seed
+            chart,
+            steps=steps,
+            hidden=hidden,
+            time_dependent=True,
+            stretch_units=STRETCH_UNITS if ball_cover else 0,
+            seed=seed,
         ),
         "coupling": lambda: CouplingFlow(chart.dim, seed=seed),
         "kernel": lambda: KernelCouplingFlow(chart.dim, seed=seed),

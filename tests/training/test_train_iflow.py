@@ -9,8 +9,9 @@ import torch
 
 from mg_envs.lie import se3
 from mg_policies.iflow import load_checkpoint
+from mg_policies.iflow.preprocess import karcher_mean
 from training.cli import main
-from training.train.iflow import karcher_mean, xyzrpy_to_matrix
+from training.train.iflow import xyzrpy_to_matrix
 
 
 def test_xyzrpy_rows_are_rz_ry_rx_poses():

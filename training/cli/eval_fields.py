@@ -1,11 +1,12 @@
-"""`mg eval lasa-s2 | lasa-2d | peg | pour`: the stable-field experiments' arguments and runs."""
+"""`mg eval lasa-s2 | lasa-2d | peg | pour | demos`: the stable-field experiments' arguments and runs."""
 
 from __future__ import annotations
 
 import argparse
 
-from training.arguments import non_negative_int, positive_float, positive_int
-from training.output_paths import output_folder, results_folder
+from mg_envs.errors import UsageError
+from training.arguments import fraction, non_negative_int, positive_float, positive_int
+from training.output_paths import add_json_option, output_folder, results_folder
 
 
 def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
@@ -132,6 +133,31 @@ def cmd_eval_pour(args: argparse.Namespace) -> None:
     print(f"wrote {out}/pour_results.png, {out}/demonstrations.png and the fitted fields in {checkpoints}")
 
 
+def cmd_eval_demos(args: argparse.Namespace) -> None:
+    from training.cli.train import preparation_of
+    from training.experiments import demos as eval_demos
+    from training.report import report, run_metadata
+    from training.train.iflow import _check_speeds, read_demonstrations, read_goal
+
+    demos = read_demonstrations(args.demos, args.format, args.chart)
+    _check_speeds(demos, args.dt)
+    goal = read_goal(args.goal, args.format, args.chart)
+    out = results_folder(args.out, args.json, "runs/demos")
+    if len(demos) < 3:
+        raise UsageError(f"--demos {args.demos} holds {len(demos)} demonstrations; a held-out split needs at least 3")
+    job = eval_demos.DemoEvaluation(
+        args.chart, args.dt, args.holdout, args.seed, args.model, args.iterations, args.steps, args.hidden,
+        args.box_margin, preparation_of(args),
+    )  # fmt: skip
+    rows, fit_meta, paths = eval_demos.evaluate(demos, job, goal)
+    meta = run_metadata(args.seed, demos=str(args.demos), format=args.format, **fit_meta)
+    report("eval demos", rows, meta, args.json)
+    print()
+    report("eval demos summary", eval_demos.summary_rows(rows), meta, None)
+    eval_demos.plot_reproductions(paths, args.chart, args.dt, out / "reproductions.png")
+    print(f"fit in {fit_meta['fit_s']:.1f} s; wrote {out}/reproductions.png")
+
+
 def lasa_radius(text: str) -> float:
     """An argparse type: a radius in (0, pi) rad, inside the first cover of S²'s chart."""
     import math
@@ -229,3 +255,21 @@ def add_eval_pour(subparsers) -> None:
     )
     add_runner_arguments(pour, episodes=10)
     pour.set_defaults(run=cmd_eval_pour)
+
+
+def add_eval_demos(subparsers) -> None:
+    """`mg eval demos`."""
+    from training.cli.train import add_demo_arguments
+
+    demos = subparsers.add_parser(
+        "demos", help="your demonstrations: fit on a split, measured on the held-out ones against the geodesic"
+    )
+    add_demo_arguments(demos)
+    demos.add_argument(
+        "--holdout", type=fraction, default=0.2, help="the share of demonstrations held out (default 0.2, by --seed)"
+    )
+    demos.add_argument(
+        "--out", type=output_folder, default=None, help="the figure (default: the JSON path without .json)"
+    )
+    add_json_option(demos)
+    demos.set_defaults(run=cmd_eval_demos)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from training.arguments import TRUST_HELP, positive_float, positive_int, seed_int
+from training.arguments import TRUST_HELP, non_negative_float, non_negative_int, positive_float, positive_int, seed_int
 from training.output_paths import output_file, output_folder
 
 
@@ -55,7 +55,12 @@ def cmd_train_iflow(args: argparse.Namespace) -> None:
         args.iterations,
         args.steps,
         args.seed,
+        preparation_of(args),
+        args.hidden,
+        args.box_margin,
     )
+    if config["left_out"]:
+        print(f"left out as outliers: demonstrations {config['left_out']}")
     if config["diverged_at"] is not None:
         print(f"the fit diverged at iteration {config['diverged_at']}; kept the weights from {config['restored_from']}")
     print(f"velocity MSE {config['mse_before']:.4g} -> {config['mse_after']:.4g}; wrote {args.out}")
@@ -125,22 +130,90 @@ def add_train_agent(trainers) -> None:
     agent.set_defaults(run=cmd_train_agent)
 
 
+def odd_window(text: str) -> int:
+    """An argparse type: 0 or an odd Savitzky-Golay window of at least 5 samples."""
+    value = non_negative_int(text)
+    if value and (value < 5 or value % 2 == 0):
+        raise argparse.ArgumentTypeError(f"must be 0 (no smoothing) or an odd window of at least 5 samples, got {text}")
+    return value
+
+
+def rest_fraction(text: str) -> float:
+    """An argparse type: a fraction in [0, 1) of the peak speed."""
+    value = non_negative_float(text)
+    if value >= 1:
+        raise argparse.ArgumentTypeError(f"must be a fraction of the peak speed in [0, 1), got {text}")
+    return value
+
+
+def box_margin(text: str) -> float:
+    """An argparse type: a finite number > 1 (the box must hold the demonstrations)."""
+    value = positive_float(text)
+    if value <= 1:
+        raise argparse.ArgumentTypeError(f"must be a number > 1 (the box holds the demonstrations), got {text}")
+    return value
+
+
+def add_demo_arguments(parser: argparse.ArgumentParser) -> None:
+    """The demonstrations, their preparation and the field's fit: `mg train iflow` and `mg eval demos`."""
+    parser.add_argument(
+        "--demos",
+        required=True,
+        help="a .npy (N, T, ...) or .npz (one array per trajectory), or a shipped set: lieflows-pouring",
+    )
+    parser.add_argument(
+        "--format", choices=("matrix", "xyzrpy"), default="matrix", help="points or x,y,z,roll,pitch,yaw rows"
+    )
+    parser.add_argument("--chart", choices=("s2", "se2", "se3"), required=True, help="the manifold of the points")
+    parser.add_argument(
+        "--goal", default="mean-final", help="mean-final (Karcher mean of the last points) or a .npy point"
+    )
+    parser.add_argument("--dt", type=positive_float, default=0.01, help="seconds between points (default 0.01)")
+    parser.add_argument("--model", choices=("bounded", "coupling", "mlp"), default="bounded")
+    parser.add_argument("--iterations", type=positive_int, default=3000, help="training iterations (default 3000)")
+    parser.add_argument("--steps", type=positive_int, default=20, help="Euler steps of the bounded flow (default 20)")
+    parser.add_argument(
+        "--hidden", type=positive_int, default=128, help="units per layer of the bounded flow's network (default 128)"
+    )
+    parser.add_argument(
+        "--box-margin",
+        type=box_margin,
+        default=1.5,
+        help="SE(n): the chart's box over the largest |rho| of the demonstrations per axis (> 1, default 1.5)",
+    )
+    parser.add_argument("--seed", type=seed_int, default=0)
+    prepare = parser.add_argument_group("preparing real demonstrations (mg_policies.iflow.preprocess; default: none)")
+    prepare.add_argument(
+        "--outlier-mads",
+        type=non_negative_float,
+        default=0.0,
+        help="leave out demonstrations ending further from the goal than median + K scaled MADs (0: keep all)",
+    )
+    prepare.add_argument(
+        "--trim-rest",
+        type=rest_fraction,
+        default=0.0,
+        help="cut leading and trailing samples slower than this fraction of the peak speed (0: none)",
+    )
+    prepare.add_argument(
+        "--smooth", type=odd_window, default=0, help="a cubic Savitzky-Golay window in samples (odd, >= 5; 0: none)"
+    )
+    prepare.add_argument(
+        "--retime", action="store_true", help="resample every demonstration to their median length (one speed scale)"
+    )
+    prepare.add_argument("--align-ends", action="store_true", help="bend each demonstration to end at the goal")
+
+
+def preparation_of(args: argparse.Namespace):
+    from mg_policies.iflow.preprocess import Preparation
+
+    return Preparation(args.outlier_mads, args.trim_rest, args.smooth, args.align_ends, args.retime)
+
+
 def add_train_iflow(trainers) -> None:
     """`mg train iflow`."""
     iflow = trainers.add_parser("iflow", help="a stable vector field from your demonstrations (.npy / .npz)")
-    iflow.add_argument("--demos", required=True, help="a .npy (N, T, ...) or .npz (one array per trajectory)")
-    iflow.add_argument(
-        "--format", choices=("matrix", "xyzrpy"), default="matrix", help="points or x,y,z,roll,pitch,yaw rows"
-    )
-    iflow.add_argument("--chart", choices=("s2", "se2", "se3"), required=True, help="the manifold of the points")
-    iflow.add_argument(
-        "--goal", default="mean-final", help="mean-final (Karcher mean of the last points) or a .npy point"
-    )
-    iflow.add_argument("--dt", type=positive_float, default=0.01, help="seconds between points (default 0.01)")
-    iflow.add_argument("--model", choices=("bounded", "coupling", "mlp"), default="bounded")
-    iflow.add_argument("--iterations", type=positive_int, default=3000, help="training iterations (default 3000)")
-    iflow.add_argument("--steps", type=positive_int, default=20, help="Euler steps of the bounded flow (default 20)")
-    iflow.add_argument("--seed", type=seed_int, default=0)
+    add_demo_arguments(iflow)
     iflow.add_argument("--out", type=output_file, required=True, help="the checkpoint to write (.pt)")
     iflow.set_defaults(run=cmd_train_iflow)
 

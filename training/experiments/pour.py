@@ -35,19 +35,18 @@ Models, fitted with the same data, iterations and seed:
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import torch
 
 from mg_envs.lie.euler import matrix_to_rpy, rpy_to_matrix
 from mg_envs.se3_pour.demos import PourDemonstrations, pour_demonstrations
 from mg_policies.iflow import EuclideanChart, SE3Chart, StableVectorField, fit, load_checkpoint, save_checkpoint
 from mg_policies.iflow.arm_policy import ArmFieldPolicy
+from mg_policies.iflow.metrics import reproduce
 from mg_policies.iflow.models import build_field
 
 MODELS = ("se3-bounded", "se3-coupling", "euler")
@@ -94,19 +93,6 @@ def training_data(model: str, trajectories: list[np.ndarray], goal_pose: np.ndar
     if model == "euler":
         return [euler_coordinates(p, unwrap=True) for p in trajectories], euler_coordinates(goal_pose[None])[0]
     return list(trajectories), goal_pose
-
-
-def reproduce(field: StableVectorField, starts: np.ndarray, goal: np.ndarray, dt: float, steps: int) -> np.ndarray:
-    """The field's paths (N, steps + 1, ...) from `starts` by its chart's retraction, in float64."""
-    field = copy.deepcopy(field).double()
-    x = torch.as_tensor(np.asarray(starts), dtype=torch.float64)
-    target = torch.as_tensor(np.asarray(goal), dtype=torch.float64).expand_as(x)
-    path = [x]
-    with torch.no_grad():
-        for _ in range(steps):
-            x = field.chart.retract(x, field.velocity(x, target), dt)
-            path.append(x)
-    return torch.stack(path, dim=1).numpy()
 
 
 def as_poses(model: str, points: np.ndarray) -> np.ndarray:

@@ -8,13 +8,22 @@ Demonstrations are one `.npy` (N, T, ...) or `.npz` (one array per trajectory) f
 - `xyzrpy` (SE(3)): rows (T, 6) of x, y, z, roll, pitch, yaw (m, rad), the rotation
   R = Rz(yaw)·Ry(pitch)·Rx(roll) (`xyzrpy_to_matrix`).
 
-The goal is the Karcher mean of the demonstrations' final points (`karcher_mean`, the default
-`mean-final`) or read from a file holding one point in the demonstrations' format. The field
-(`bounded`: the stable field through the bounded flow, `coupling`, or `mlp`) is fitted by
-velocity matching (`mg_policies.iflow.fit`, with its progress bar); the SE(n) charts' box on the
-translational log coordinates is 1.5 times the demonstrations' largest |ρ| per axis (at least
-1 cm). The checkpoint records the goal (`config["goal"]`, nested lists), the chart and the
-training settings, so `load_checkpoint(path)` gives the field and everything needed to run it.
+`--demos` also takes the name of a shipped set (`SHIPPED_DEMOS`): `lieflows-pouring`, the 63
+kinesthetic pouring demonstrations of the authors' LieFlows repository (MIT licence, its notice
+beside the file), rows x, y, z, roll, pitch, yaw at 100 Hz (`--format xyzrpy --dt 0.01`).
+
+Real demonstrations can be prepared first (`mg_policies.iflow.preprocess`: outliers left out,
+rest at the ends trimmed, noise smoothed, ends aligned with the goal); by default nothing is.
+The goal is the Karcher mean of the kept demonstrations' final points
+(`mg_policies.iflow.preprocess.karcher_mean`, the default `mean-final`) or read from a file
+holding one point in the demonstrations' format. The field (`bounded`: the stable field
+through the bounded flow, `coupling`, or `mlp`) is fitted by velocity matching
+(`mg_policies.iflow.fit`, with its progress bar); the SE(n) charts' box on the translational
+log coordinates is `box_margin` (default 1.5) times the demonstrations' largest |ρ| per axis
+(at least 1 cm): the bounded flow is the identity on the box's faces and deforms little near
+them, so a wider box lets it bend the demonstrations' starts further. The checkpoint records
+the goal (`config["goal"]`, nested lists), the chart and the training settings, so
+`load_checkpoint(path)` gives the field and everything needed to run it.
 
 Bad input is a `UsageError` naming the problem: a missing or unreadable file, arrays of the
 wrong shape, NaN or infinite entries, rotations that are not orthonormal, or demonstrations
@@ -29,11 +38,14 @@ import numpy as np
 import torch
 
 from mg_envs.errors import UsageError
-from mg_envs.lie import s2, se2, se3
+from mg_envs.lie import se2, se3
 from mg_envs.lie.euler import rpy_to_matrix
 from mg_policies.iflow import S2Chart, SE2Chart, SE3Chart, fit, load_demos, save_checkpoint
 from mg_policies.iflow.charts import UNIT_TOLERANCE
+from mg_policies.iflow.field import MLPVectorField, StableVectorField
 from mg_policies.iflow.models import build_field as build_named_field
+from mg_policies.iflow.preprocess import NO_PREPARATION, Preparation, PreparedDemos, prepare
+from mg_policies.iflow.training import TrainingLog
 
 CHARTS = ("s2", "se2", "se3")
 FORMATS = ("matrix", "xyzrpy")
@@ -41,7 +53,7 @@ MODELS = ("bounded", "coupling", "mlp")
 POINT_SHAPES = {"s2": (3,), "se2": (3, 3), "se3": (4, 4)}
 GROUPS = {"se2": se2, "se3": se3}
 BOX_MARGIN = 1.5
-KARCHER_ITERATIONS = 100
+SHIPPED_DEMOS = {"lieflows-pouring": "demos/lieflows_pouring.npz"}  # name -> file in mg_envs.assets
 
 
 def xyzrpy_to_matrix(rows: np.ndarray) -> np.ndarray:
@@ -54,29 +66,22 @@ def xyzrpy_to_matrix(rows: np.ndarray) -> np.ndarray:
     return pose
 
 
-def karcher_mean(points: np.ndarray, chart: str) -> np.ndarray:
-    """The Karcher (Fréchet) mean of points on S², SE(2) or SE(3): m ← m·Exp(mean Log(m⁻¹xᵢ))
-    (on S², m ← Exp_m(mean Log_m xᵢ)) from the first point, until the step is below 1e-12."""
-    x = torch.as_tensor(np.asarray(points, dtype=float))
-    mean = x[0]
-    for _ in range(KARCHER_ITERATIONS):
-        if chart == "s2":
-            step = s2.log(mean.expand_as(x), x).mean(0)
-            mean = s2.exp(mean, step)
-        else:
-            group = GROUPS[chart]
-            step = group.log(group.inverse(mean) @ x).mean(0)
-            mean = mean @ group.exp(step)
-        if float(step.norm()) < 1e-12:
-            break
-    return mean.numpy()
+def demonstrations_file(path: str) -> Path:
+    """`path`, or the file of a shipped set named in SHIPPED_DEMOS (`lieflows-pouring`)."""
+    if path in SHIPPED_DEMOS:
+        from importlib.resources import files
+
+        return Path(str(files("mg_envs.assets").joinpath(SHIPPED_DEMOS[path])))
+    return Path(path)
 
 
 def read_demonstrations(path: str, fmt: str, chart: str) -> list[np.ndarray]:
-    """The demonstrations of `path` as points of `chart` (module docstring); UsageError if bad."""
+    """The demonstrations of `path` (a file or a shipped set's name) as points of `chart`
+    (module docstring); UsageError if bad."""
     if fmt == "xyzrpy" and chart != "se3":
         raise UsageError(f"--format xyzrpy gives SE(3) poses: it needs --chart se3, not {chart}")
-    if not Path(path).is_file():
+    path = demonstrations_file(path)
+    if not path.is_file():
         raise UsageError(f"--demos {path}: no such file")
     try:
         demos = load_demos(path)
@@ -120,10 +125,11 @@ def _check_on_manifold(points: np.ndarray, chart: str, name: str) -> None:
         )
 
 
-def read_goal(goal: str, demos: list[np.ndarray], fmt: str, chart: str) -> np.ndarray:
-    """`mean-final` (the Karcher mean of the final points) or a file with one point."""
+def read_goal(goal: str, fmt: str, chart: str) -> np.ndarray | None:
+    """None for `mean-final` (the Karcher mean of the final points, once the outliers are out:
+    `prepare`), or the point of a goal file."""
     if goal == "mean-final":
-        return karcher_mean(np.stack([demo[-1] for demo in demos]), chart)
+        return None
     if not Path(goal).is_file():
         raise UsageError(f"--goal takes mean-final or a .npy file of one point, and {goal} is no file")
     try:
@@ -145,7 +151,16 @@ def _check_speeds(demos: list[np.ndarray], dt: float) -> None:
         raise UsageError(f"--dt {dt} s between samples makes the demonstrations' velocities overflow ({steps} / {dt})")
 
 
-def build_field(model: str, chart_name: str, demos: list[np.ndarray], goal: np.ndarray, steps: int, seed: int):
+def build_field(
+    model: str,
+    chart_name: str,
+    demos: list[np.ndarray],
+    goal: np.ndarray,
+    steps: int,
+    seed: int,
+    hidden: int = 128,
+    box_margin: float = BOX_MARGIN,
+):
     """A fresh field (`mg_policies.iflow.models`) on a chart sized to the demonstrations (module docstring)."""
     if chart_name == "s2":
         chart = S2Chart()
@@ -153,9 +168,37 @@ def build_field(model: str, chart_name: str, demos: list[np.ndarray], goal: np.n
         group = GROUPS[chart_name]
         rho = group.log(group.inverse(torch.as_tensor(goal)) @ torch.as_tensor(np.concatenate(demos)))
         dims = 2 if chart_name == "se2" else 3
-        box = np.maximum(BOX_MARGIN * rho[:, :dims].abs().max(0).values.numpy(), 0.01)
+        box = np.maximum(box_margin * rho[:, :dims].abs().max(0).values.numpy(), 0.01)
         chart = (SE2Chart if chart_name == "se2" else SE3Chart)(half_extents=box.tolist())
-    return build_named_field(chart, model, steps=steps, seed=seed)
+    return build_named_field(chart, model, steps=steps, seed=seed, hidden=hidden)
+
+
+def fit_demonstrations(
+    demos: list[np.ndarray],
+    chart: str,
+    goal: np.ndarray | None,
+    dt: float,
+    *,
+    model: str = "bounded",
+    iterations: int = 3000,
+    steps: int = 20,
+    hidden: int = 128,
+    box_margin: float = BOX_MARGIN,
+    seed: int = 0,
+    preparation: Preparation = NO_PREPARATION,
+    progress: bool = True,
+    source: str = "--demos",
+) -> tuple[StableVectorField | MLPVectorField, TrainingLog, PreparedDemos]:
+    """Prepare (`mg_policies.iflow.preprocess`), build and fit a field; `goal` None: the Karcher
+    mean of the kept demonstrations' ends. UsageError naming `source` for data a fit rejects."""
+    torch.set_num_threads(1)  # small networks: one thread is fastest
+    try:
+        prepared = prepare(demos, chart, preparation, dt, goal)
+        field = build_field(model, chart, prepared.demos, prepared.goal, steps, seed, hidden, box_margin)
+        log = fit(field, prepared.demos, prepared.goal, dt=dt, iterations=iterations, seed=seed, progress=progress)
+    except ValueError as error:  # off the manifold, not orthonormal, in the excluded set
+        raise UsageError(f"{source}: {error}") from None
+    return field, log, prepared
 
 
 def train_iflow(
@@ -169,21 +212,24 @@ def train_iflow(
     iterations: int = 3000,
     steps: int = 20,
     seed: int = 0,
+    preparation: Preparation = NO_PREPARATION,
+    hidden: int = 128,
+    box_margin: float = BOX_MARGIN,
 ) -> dict:
-    """Read, fit and save (module docstring); returns the checkpoint's config."""
-    torch.set_num_threads(1)  # small networks: one thread is fastest
+    """Read, prepare, fit and save (module docstring); returns the checkpoint's config."""
     demos = read_demonstrations(demos_path, fmt, chart)
     _check_speeds(demos, dt)
-    goal_point = read_goal(goal, demos, fmt, chart)
-    field = build_field(model, chart, demos, goal_point, steps, seed)
-    try:
-        log = fit(field, demos, goal_point, dt=dt, iterations=iterations, seed=seed)
-    except ValueError as error:  # off the manifold, not orthonormal, in the excluded set
-        raise UsageError(f"--demos {demos_path}: {error}") from None
+    goal_point = read_goal(goal, fmt, chart)
+    field, log, prepared = fit_demonstrations(
+        demos, chart, goal_point, dt, model=model, iterations=iterations, steps=steps, hidden=hidden,
+        box_margin=box_margin, seed=seed, preparation=preparation, source=f"--demos {demos_path}",
+    )  # fmt: skip
     config = {
-        "goal": goal_point.tolist(), "chart": chart, "model": model, "demos": str(demos_path), "format": fmt,
-        "dt": dt, "iterations": iterations, "seed": seed, "mse_before": log.mse_before, "mse_after": log.mse_after,
+        "goal": prepared.goal.tolist(), "chart": chart, "model": model, "demos": str(demos_path), "format": fmt,
+        "dt": dt, "iterations": iterations, "steps": steps, "hidden": hidden, "box_margin": box_margin, "seed": seed,
+        "mse_before": log.mse_before, "mse_after": log.mse_after,
         "diverged_at": log.diverged_at, "restored_from": log.restored_from,
+        "preparation": preparation.config, "left_out": prepared.left_out,
     }  # fmt: skip
     save_checkpoint(out, field, config)
     return config

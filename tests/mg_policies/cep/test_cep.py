@@ -19,6 +19,14 @@ DT = 0.05
 RNG = np.random.default_rng(0)
 
 
+@pytest.fixture(autouse=True)
+def _fresh_rng():
+    """Every test draws from its own RNG(0), whichever tests ran before it in its process
+    (with the module's one generator, a test's data depended on how xdist shared the tests out)."""
+    global RNG
+    RNG = np.random.default_rng(0)
+
+
 def energy_of(leaf, particles):
     """The leaf's energy for particles (N, n), through the composition."""
     quadratic, bounds = ([leaf], []) if isinstance(leaf, leaves.QuadraticLeaf) else ([], [leaf])

@@ -83,3 +83,43 @@ def test_instability_separates_a_stable_from_a_frozen_and_a_repelling_field():
 def test_uniform_starts_avoid_the_antipode():
     starts = metrics.uniform_starts(1000, NORTH, torch.Generator().manual_seed(1), min_antipode_distance=0.3)
     assert (s2.distance(starts, -NORTH.expand(1000, 3)) >= 0.3).all()
+
+
+def _frechet_by_recursion(a, b):
+    """The textbook recursion (Eiter & Mannila 1994), memoised."""
+    from functools import cache
+
+    @cache
+    def coupling(i, j):
+        d = float(np.linalg.norm(a[i] - b[j]))
+        if i == 0 and j == 0:
+            return d
+        if i == 0:
+            return max(coupling(0, j - 1), d)
+        if j == 0:
+            return max(coupling(i - 1, 0), d)
+        return max(min(coupling(i - 1, j), coupling(i - 1, j - 1), coupling(i, j - 1)), d)
+
+    return coupling(len(a) - 1, len(b) - 1)
+
+
+def test_frechet_agrees_with_the_recursion_on_random_curves():
+    rng = np.random.default_rng(0)
+    for n, m in [(1, 1), (1, 5), (7, 3), (12, 17)]:
+        a, b = rng.normal(size=(n, 3)), rng.normal(size=(m, 3))
+        assert metrics.frechet(a, b) == pytest.approx(_frechet_by_recursion(a, b), abs=1e-12)
+
+
+def test_frechet_of_parallel_lines_is_their_gap():
+    t = np.linspace(0.0, 1.0, 30)[:, None]
+    a, b = np.hstack([t, 0 * t]), np.hstack([t, 0.2 + 0 * t])
+    assert metrics.frechet(a, b) == pytest.approx(0.2, abs=1e-12)
+    assert metrics.frechet(a, b[::-1]) == pytest.approx(np.hypot(1.0, 0.2), abs=1e-12)  # the ends must meet
+
+
+def test_shape_error_ignores_timing_but_not_the_path():
+    s = np.linspace(0.0, 1.0, 200)
+    fast, slow = np.stack([s, s**2], 1), np.stack([s**3, s**6], 1)  # one parabola, another timing
+    assert metrics.shape_error(fast, slow) < 1e-3
+    assert metrics.shape_error(fast, np.stack([s, s], 1)) > 0.05  # the chord is another path
+    np.testing.assert_array_equal(metrics.arc_length_resample(np.zeros((5, 2)), 4), np.zeros((4, 2)))

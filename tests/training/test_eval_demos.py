@@ -112,3 +112,40 @@ def test_a_slow_copy_of_the_demonstration_matches_it_once_given_the_duration():
     assert row["timed_m"] > 0.05 and row["matched_m"] < 0.2 * row["timed_m"] and row["shape_m"] < 2e-3
     geodesic_row = path_metrics(geodesic(demo[0], goal, "se3", 60, 120), demo, goal, "se3")
     assert geodesic_row["matched_m"] == pytest.approx(geodesic_row["timed_m"], rel=1e-9)
+
+
+def s2_demos(count: int = 5, samples: int = 40) -> np.ndarray:
+    """Unit vectors along great-circle arcs from spread starts to the north pole."""
+    rng = np.random.default_rng(5)
+    s = np.linspace(0.0, 1.0, samples)[:, None]
+    demos = []
+    for _ in range(count):
+        azimuth, polar = rng.uniform(0, 2 * np.pi), rng.uniform(0.5, 1.5)
+        angle = polar * (1 - s)
+        demos.append(np.hstack([np.sin(angle) * np.cos(azimuth), np.sin(angle) * np.sin(azimuth), np.cos(angle)]))
+    return np.stack(demos)
+
+
+def se2_demos(count: int = 5, samples: int = 40) -> np.ndarray:
+    """Planar poses (3, 3) along SE(2) geodesics Exp((1 - s)·ξ₀) to the identity."""
+    from mg_envs.lie import se2
+
+    rng = np.random.default_rng(6)
+    s = torch.linspace(0.0, 1.0, samples, dtype=torch.float64)[:, None]
+    starts = torch.as_tensor(rng.uniform([-0.4, -0.4, -1.0], [0.4, 0.4, 1.0], size=(count, 3)))
+    return np.stack([se2.exp((1 - s) * xi).numpy() for xi in starts])
+
+
+@pytest.mark.parametrize("chart, make", [("s2", s2_demos), ("se2", se2_demos)])
+def test_eval_demos_measures_fields_on_s2_and_se2(tmp_path, chart, make):
+    demos, out = tmp_path / "demos.npy", tmp_path / "demos.json"
+    np.save(demos, make())
+    main(["eval", "demos", "--demos", str(demos), "--chart", chart, "--iterations", "3", "--steps", "2",
+          "--json", str(out)])  # fmt: skip
+    rows = json.loads(out.read_text())["rows"]
+    geodesic_rows = [row for row in rows if row["path"] == "geodesic"]
+    assert geodesic_rows and all(row["final_m_1x"] < 1e-9 for row in geodesic_rows)
+    assert ("timed_rad" in rows[0]) == (chart == "se2")
+    # these demonstrations are geodesics to the goal at a constant rate: the baseline retraces them
+    assert all(row["shape_m"] < 1e-6 and row["timed_m"] < 1e-9 for row in geodesic_rows)
+    assert (tmp_path / "demos" / "reproductions.png").is_file()

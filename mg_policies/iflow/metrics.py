@@ -25,6 +25,7 @@ from collections.abc import Callable
 import numba
 import numpy as np
 import torch
+from tqdm import tqdm
 
 from mg_envs.lie import s2
 
@@ -91,15 +92,17 @@ def seds_velocity_error(
 VelocityField = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]
 
 
-def reproduce(field, starts: np.ndarray, goal: np.ndarray, dt: float, steps: int) -> np.ndarray:
+def reproduce(
+    field, starts: np.ndarray, goal: np.ndarray, dt: float, steps: int, progress: bool = False
+) -> np.ndarray:
     """The field's paths (N, steps + 1, ...) from `starts` (N, ...) by its chart's retraction
-    (``chart.retract``, every chart), in float64."""
+    (``chart.retract``, every chart), in float64; `progress` shows a bar over the steps."""
     field = copy.deepcopy(field).double()
     x = torch.as_tensor(np.asarray(starts), dtype=torch.float64)
     target = torch.as_tensor(np.asarray(goal), dtype=torch.float64).expand_as(x)
     path = [x]
     with torch.no_grad():
-        for _ in range(steps):
+        for _ in tqdm(range(steps), desc="reproduce", unit="step", disable=not progress):
             x = field.chart.retract(x, field.velocity(x, target), dt)
             path.append(x)
     return torch.stack(path, dim=1).numpy()

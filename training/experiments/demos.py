@@ -190,7 +190,7 @@ def evaluate(
     held = [demos[i] for i in parts.held_out]
     longest = max(len(demo) for demo in held)
     total = int(round(REPRODUCTION_DURATIONS * longest))
-    reproduced = reproduce(field, np.stack([demo[0] for demo in held]), prepared.goal, job.dt, total - 1)
+    reproduced = reproduce(field, np.stack([demo[0] for demo in held]), prepared.goal, job.dt, total - 1, progress=True)
     rows, paths = [], {"field": [], "geodesic": [], "demos": held, "goal": prepared.goal}
     for index, demo, path in zip(parts.held_out, held, reproduced):
         length = int(round(REPRODUCTION_DURATIONS * len(demo)))

@@ -45,3 +45,15 @@ def test_readme_is_a_front_page_whose_links_exist():
     assert any(link.startswith("docs/results/") for link in links)
     missing = [link for link in links if "://" not in link and not (README.parent / link).exists()]
     assert not missing, f"README links to missing files: {missing}"
+
+
+def test_readme_results_table_has_the_rows_of_the_results_index():
+    """The headlines are written twice (the front page and docs/results/index.md): the same rows,
+    with the links rebased, so that one is not updated without the other."""
+    index = (README.parent / "docs" / "results" / "index.md").read_text()
+
+    def rows(text: str, prefix: str) -> list[str]:
+        lines = [line for line in text.splitlines() if line.startswith("| `mg ")]
+        return [re.sub(r"\]\(" + re.escape(prefix), "](", line) for line in lines]
+
+    assert rows(README.read_text(), "docs/results/") == rows(index, "")

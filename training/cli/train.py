@@ -181,7 +181,9 @@ def add_demo_arguments(parser: argparse.ArgumentParser) -> None:
         default=1.5,
         help="SE(n): the chart's box over the largest |rho| of the demonstrations per axis (> 1, default 1.5)",
     )
-    parser.add_argument("--seed", type=seed_int, default=0)
+    parser.add_argument(
+        "--seed", type=seed_int, default=0, help="the fit's weights and batches (eval demos: and the split; default 0)"
+    )
     prepare = parser.add_argument_group("preparing real demonstrations (mg_policies.iflow.preprocess; default: none)")
     prepare.add_argument(
         "--outlier-mads",

@@ -70,12 +70,17 @@ def _dtw_total(cost: np.ndarray) -> float:
     return previous[columns]
 
 
-def dtw(reproduction: np.ndarray, demonstration: np.ndarray) -> float:
-    """Dynamic-time-warping distance: min over monotone alignments of Σ ‖a_i − b_j‖."""
+def _point_distances(reproduction: np.ndarray, demonstration: np.ndarray) -> np.ndarray:
+    """(T, S) distances ‖a_i − b_j‖ between the points of a (T, d) and a (S, d) curve."""
     a, b = np.asarray(reproduction, dtype=float), np.asarray(demonstration, dtype=float)
     if a.ndim != 2 or b.ndim != 2 or a.shape[1] != b.shape[1]:
         raise ValueError(f"expected (T, d) and (S, d) arrays, got {a.shape} and {b.shape}")
-    return float(_dtw_total(np.linalg.norm(a[:, None, :] - b[None, :, :], axis=-1)))
+    return np.linalg.norm(a[:, None, :] - b[None, :, :], axis=-1)
+
+
+def dtw(reproduction: np.ndarray, demonstration: np.ndarray) -> float:
+    """Dynamic-time-warping distance: min over monotone alignments of Σ ‖a_i − b_j‖."""
+    return float(_dtw_total(_point_distances(reproduction, demonstration)))
 
 
 def seds_velocity_error(
@@ -172,17 +177,19 @@ def _frechet_coupling(cost: np.ndarray) -> float:
 def frechet(reproduction: np.ndarray, demonstration: np.ndarray) -> float:
     """Discrete Fréchet distance (Eiter & Mannila 1994): min over monotone alignments of the
     largest ‖a_i − b_j‖ along it."""
-    a, b = np.asarray(reproduction, dtype=float), np.asarray(demonstration, dtype=float)
-    if a.ndim != 2 or b.ndim != 2 or a.shape[1] != b.shape[1]:
-        raise ValueError(f"expected (T, d) and (S, d) arrays, got {a.shape} and {b.shape}")
-    return float(_frechet_coupling(np.linalg.norm(a[:, None, :] - b[None, :, :], axis=-1)))
+    return float(_frechet_coupling(_point_distances(reproduction, demonstration)))
+
+
+def cumulative_length(path: np.ndarray) -> np.ndarray:
+    """(T,) arc length of the polyline ``path`` (T, d) from its first point to each of its points."""
+    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
 
 
 def arc_length_resample(path: np.ndarray, count: int = 100) -> np.ndarray:
     """(count, d) points at equal arc-length steps along the polyline ``path`` (T, d): its shape
     whatever its timing (a path that never moves gives its first point ``count`` times)."""
     path = np.asarray(path, dtype=float)
-    length = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+    length = cumulative_length(path)
     if length[-1] <= 0:
         return np.repeat(path[:1], count, axis=0)
     s = np.linspace(0.0, length[-1], count)

@@ -38,6 +38,7 @@ import torch
 from scipy.signal import savgol_filter
 
 from mg_envs.lie import s2, se2, se3
+from mg_policies.iflow.metrics import cumulative_length
 
 MANIFOLDS = ("s2", "se2", "se3")
 GROUPS = {"se2": se2, "se3": se3}
@@ -129,7 +130,7 @@ def from_goal_coordinates(xi: np.ndarray, goal: np.ndarray, manifold: str) -> np
 
 def end_offsets(demos: Sequence[np.ndarray], goal: np.ndarray, manifold: str) -> np.ndarray:
     """(N, 1) angles (S²) or (N, 2) position and rotation distances (SE(n)) of each end from the goal."""
-    ends = np.stack([goal_coordinates(demo[-1:], goal, manifold)[0] for demo in demos])
+    ends = goal_coordinates(np.stack([demo[-1] for demo in demos]), goal, manifold)
     if manifold == "s2":
         return np.linalg.norm(ends, axis=1, keepdims=True)
     translation = 2 if manifold == "se2" else 3
@@ -159,7 +160,7 @@ def _resample(xi: np.ndarray, length: int) -> np.ndarray:
 
 
 def _align_end(xi: np.ndarray) -> np.ndarray:
-    length = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xi, axis=0), axis=1))])
+    length = cumulative_length(xi)
     progress = length / length[-1] if length[-1] > 0 else np.linspace(0.0, 1.0, len(xi))
     return xi - progress[:, None] * xi[-1]
 

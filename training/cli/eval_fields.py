@@ -137,11 +137,9 @@ def cmd_eval_demos(args: argparse.Namespace) -> None:
     from training.cli.train import preparation_of
     from training.experiments import demos as eval_demos
     from training.report import report, run_metadata
-    from training.train.iflow import _check_speeds, read_demonstrations, read_goal
+    from training.train.iflow import read_inputs
 
-    demos = read_demonstrations(args.demos, args.format, args.chart)
-    _check_speeds(demos, args.dt)
-    goal = read_goal(args.goal, args.format, args.chart)
+    demos, goal = read_inputs(args.demos, args.format, args.chart, args.goal, args.dt)
     out = results_folder(args.out, args.json, "runs/demos")
     if len(demos) < 3:
         raise UsageError(f"--demos {args.demos} holds {len(demos)} demonstrations; a held-out split needs at least 3")

@@ -209,7 +209,10 @@ def add_demo_arguments(parser: argparse.ArgumentParser) -> None:
 def preparation_of(args: argparse.Namespace):
     from mg_policies.iflow.preprocess import Preparation
 
-    return Preparation(args.outlier_mads, args.trim_rest, args.smooth, args.align_ends, args.retime)
+    return Preparation(
+        outlier_mads=args.outlier_mads, trim_rest=args.trim_rest, smooth=args.smooth, align_ends=args.align_ends,
+        retime=args.retime,
+    )  # fmt: skip
 
 
 def add_train_iflow(trainers) -> None:

@@ -43,8 +43,9 @@ import torch
 
 from mg_envs.lie import s2
 from mg_policies.iflow.metrics import dtw, frechet, reproduce, shape_error
+from mg_policies.iflow.models import BOUNDED_HIDDEN, BOUNDED_STEPS
 from mg_policies.iflow.preprocess import GROUPS, NO_PREPARATION, Preparation, from_goal_coordinates, goal_coordinates
-from training.train.iflow import fit_demonstrations
+from training.train.iflow import BOX_MARGIN, fit_demonstrations
 
 PATHS = ("field", "geodesic")
 FINAL_TIMES = (1.0, 1.5, 2.0)
@@ -170,9 +171,9 @@ class DemoEvaluation:
     seed: int = 0
     model: str = "bounded"
     iterations: int = 3000
-    steps: int = 20
-    hidden: int = 128
-    box_margin: float = 1.5
+    steps: int = BOUNDED_STEPS
+    hidden: int = BOUNDED_HIDDEN
+    box_margin: float = BOX_MARGIN
     preparation: Preparation = NO_PREPARATION
 
 

@@ -38,20 +38,19 @@ import numpy as np
 import torch
 
 from mg_envs.errors import UsageError
-from mg_envs.lie import se2, se3
 from mg_envs.lie.euler import rpy_to_matrix
 from mg_policies.iflow import S2Chart, SE2Chart, SE3Chart, fit, load_demos, save_checkpoint
 from mg_policies.iflow.charts import UNIT_TOLERANCE
 from mg_policies.iflow.field import MLPVectorField, StableVectorField
+from mg_policies.iflow.models import BOUNDED_HIDDEN, BOUNDED_STEPS
 from mg_policies.iflow.models import build_field as build_named_field
-from mg_policies.iflow.preprocess import NO_PREPARATION, Preparation, PreparedDemos, prepare
+from mg_policies.iflow.preprocess import NO_PREPARATION, Preparation, PreparedDemos, goal_coordinates, prepare
 from mg_policies.iflow.training import TrainingLog
 
 CHARTS = ("s2", "se2", "se3")
 FORMATS = ("matrix", "xyzrpy")
 MODELS = ("bounded", "coupling", "mlp")
 POINT_SHAPES = {"s2": (3,), "se2": (3, 3), "se3": (4, 4)}
-GROUPS = {"se2": se2, "se3": se3}
 BOX_MARGIN = 1.5
 SHIPPED_DEMOS = {"lieflows-pouring": "demos/lieflows_pouring.npz"}  # name -> file in mg_envs.assets
 
@@ -144,6 +143,16 @@ def read_goal(goal: str, fmt: str, chart: str) -> np.ndarray | None:
     return _as_points(np.stack([point, point]), fmt, chart, f"the goal in {goal}")[0]
 
 
+def read_inputs(
+    demos_path: str, fmt: str, chart: str, goal: str, dt: float
+) -> tuple[list[np.ndarray], np.ndarray | None]:
+    """(demonstrations, goal point or None for mean-final) of the command line, every check done
+    (`read_demonstrations`, `_check_speeds`, `read_goal`) before any work."""
+    demos = read_demonstrations(demos_path, fmt, chart)
+    _check_speeds(demos, dt)
+    return demos, read_goal(goal, fmt, chart)
+
+
 def _check_speeds(demos: list[np.ndarray], dt: float) -> None:
     """UsageError if `dt` makes the demonstrations' finite differences overflow (an inf MSE)."""
     steps = max(float(np.abs(np.diff(demo, axis=0)).max()) for demo in demos)
@@ -158,17 +167,16 @@ def build_field(
     goal: np.ndarray,
     steps: int,
     seed: int,
-    hidden: int = 128,
+    hidden: int = BOUNDED_HIDDEN,
     box_margin: float = BOX_MARGIN,
 ):
     """A fresh field (`mg_policies.iflow.models`) on a chart sized to the demonstrations (module docstring)."""
     if chart_name == "s2":
         chart = S2Chart()
     else:
-        group = GROUPS[chart_name]
-        rho = group.log(group.inverse(torch.as_tensor(goal)) @ torch.as_tensor(np.concatenate(demos)))
+        rho = goal_coordinates(np.concatenate(demos), goal, chart_name)
         dims = 2 if chart_name == "se2" else 3
-        box = np.maximum(box_margin * rho[:, :dims].abs().max(0).values.numpy(), 0.01)
+        box = np.maximum(box_margin * np.abs(rho[:, :dims]).max(0), 0.01)
         chart = (SE2Chart if chart_name == "se2" else SE3Chart)(half_extents=box.tolist())
     return build_named_field(chart, model, steps=steps, seed=seed, hidden=hidden)
 
@@ -181,8 +189,8 @@ def fit_demonstrations(
     *,
     model: str = "bounded",
     iterations: int = 3000,
-    steps: int = 20,
-    hidden: int = 128,
+    steps: int = BOUNDED_STEPS,
+    hidden: int = BOUNDED_HIDDEN,
     box_margin: float = BOX_MARGIN,
     seed: int = 0,
     preparation: Preparation = NO_PREPARATION,
@@ -210,16 +218,14 @@ def train_iflow(
     out: str,
     model: str = "bounded",
     iterations: int = 3000,
-    steps: int = 20,
+    steps: int = BOUNDED_STEPS,
     seed: int = 0,
     preparation: Preparation = NO_PREPARATION,
-    hidden: int = 128,
+    hidden: int = BOUNDED_HIDDEN,
     box_margin: float = BOX_MARGIN,
 ) -> dict:
     """Read, prepare, fit and save (module docstring); returns the checkpoint's config."""
-    demos = read_demonstrations(demos_path, fmt, chart)
-    _check_speeds(demos, dt)
-    goal_point = read_goal(goal, fmt, chart)
+    demos, goal_point = read_inputs(demos_path, fmt, chart, goal, dt)
     field, log, prepared = fit_demonstrations(
         demos, chart, goal_point, dt, model=model, iterations=iterations, steps=steps, hidden=hidden,
         box_margin=box_margin, seed=seed, preparation=preparation, source=f"--demos {demos_path}",

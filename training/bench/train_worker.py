@@ -32,6 +32,7 @@ WARMUP_STEPS = 3
 def measure(request: dict) -> dict:
     import numpy as np
     import torch
+    from stable_baselines3.common.logger import Logger
 
     from training.report import git_revision
     from training.train import sb3
@@ -67,6 +68,7 @@ def measure(request: dict) -> dict:
     vec_env = sb3._vector_env(config)
     new_model = getattr(sb3, "new_model", None) or sb3._sb3_model  # its name in trees before 2141cb3
     model = new_model(config, vec_env)
+    model.set_logger(Logger(folder=None, output_formats=[]))  # older trees' models log to a /tmp/SB3-<date> folder
     start = time.perf_counter()
     model.learn(total_timesteps=request["steps"])  # PPO: whole rollouts, maybe more steps than asked
     train_seconds = time.perf_counter() - start

@@ -25,4 +25,4 @@ class CheckpointError(MgError, ValueError):
 
 
 class PeerError(MgError, RuntimeError):
-    """The peer worker of `mg bench env --peer` died or answered out of protocol."""
+    """A peer worker (`mg bench env --peer`, `mg eval demos --lieflows`) died or answered out of protocol."""

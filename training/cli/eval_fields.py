@@ -139,21 +139,37 @@ def cmd_eval_demos(args: argparse.Namespace) -> None:
     from training.report import report, run_metadata
     from training.train.iflow import read_inputs
 
+    peer = lieflows_peer(args)
     demos, goal = read_inputs(args.demos, args.format, args.chart, args.goal, args.dt)
     out = results_folder(args.out, args.json, "runs/demos")
     if len(demos) < 3:
         raise UsageError(f"--demos {args.demos} holds {len(demos)} demonstrations; a held-out split needs at least 3")
     job = eval_demos.DemoEvaluation(
         args.chart, args.dt, args.holdout, args.seed, args.model, args.iterations, args.steps, args.hidden,
-        args.box_margin, preparation_of(args),
+        args.box_margin, preparation_of(args), args.ceiling,
     )  # fmt: skip
-    rows, fit_meta, paths = eval_demos.evaluate(demos, job, goal)
+    rows, fit_meta, paths = eval_demos.evaluate(demos, job, goal, peer)
     meta = run_metadata(args.seed, demos=str(args.demos), format=args.format, **fit_meta)
     report("eval demos", rows, meta, args.json)
     print()
     report("eval demos summary", eval_demos.summary_rows(rows), meta, None)
     eval_demos.plot_reproductions(paths, args.chart, args.dt, out / "reproductions.png")
     print(f"fit in {fit_meta['fit_s']:.1f} s; wrote {out}/reproductions.png")
+
+
+def lieflows_peer(args: argparse.Namespace):
+    """The LieFlows peer of `--lieflows` (None without it), its options checked before any work."""
+    if args.lieflows is None:
+        if args.lieflows_python is not None:
+            raise UsageError("--lieflows-python names the Python of --lieflows DIR, which is missing")
+        return None
+    if args.chart != "se3":
+        raise UsageError(f"--lieflows runs LieFlows' SE(3) model (--chart se3), not --chart {args.chart}")
+    if args.lieflows_python is None:
+        raise UsageError("--lieflows needs --lieflows-python: the Python of a venv where LieFlows runs")
+    from training.experiments.lieflows_peer import LieFlowsPeer
+
+    return LieFlowsPeer(args.lieflows_python, args.lieflows, args.lieflows_epochs)
 
 
 def lasa_radius(text: str) -> float:
@@ -266,6 +282,17 @@ def add_eval_demos(subparsers) -> None:
     demos.add_argument(
         "--holdout", type=fraction, default=0.2, help="the share of demonstrations held out (default 0.2, by --seed)"
     )
+    demos.add_argument(
+        "--ceiling", action="store_true",
+        help="also the best training demonstration moved to each held-out start, per metric (a bound on imitation)",
+    )  # fmt: skip
+    peer = demos.add_argument_group("the authors' LieFlows model on the same split (SE(3))")
+    peer.add_argument("--lieflows", metavar="DIR", default=None, help="a robotgradient/LieFlows checkout")
+    peer.add_argument("--lieflows-python", metavar="PY", default=None, help="the Python of a venv where it runs")
+    peer.add_argument(
+        "--lieflows-epochs", type=positive_int, default=25,
+        help="its training epochs (default 25: 9x mg's fit time on 50 pouring demos here; its script asks 40,000)",
+    )  # fmt: skip
     demos.add_argument(
         "--out", type=output_folder, default=None, help="the figure (default: the JSON path without .json)"
     )

@@ -5,13 +5,19 @@ one, and at least two are left to fit); the others are prepared and fitted exact
 `mg train iflow` (`training.train.iflow.fit_demonstrations`). The held-out demonstrations stay
 raw: they are what a user's next demonstration would look like.
 
-From each held-out demonstration's first point two paths are compared with it:
+From each held-out demonstration's first point these paths are compared with it:
 - `field`: the fitted field integrated by its chart's retraction every `dt` for twice the
   demonstration's duration (`mg_policies.iflow.metrics.reproduce`, float64);
 - `geodesic`: the geodesic from the same start to the field's goal at constant speed over the
-  demonstration's duration, then at rest at the goal: what a user gets without learning.
+  demonstration's duration, then at rest at the goal: what a user gets without learning;
+- `lieflows` (`--lieflows`, SE(3)): the authors' LieFlows model fitted by their own pipeline on
+  the same training demonstrations and rolled out from the same starts (`lieflows_peer`); its
+  distances to the goal are to its own goal (the meta says how far that is from mg's);
+- `ceiling` (`--ceiling`): per metric, the best training demonstration moved to the same start,
+  chosen knowing the held-out one (`demo_ceiling`): as close as one human demonstration of the
+  set comes.
 
-Metrics (`METRICS`), per held-out demonstration and path; distances are in metres between the
+Metrics (`path_metrics`), per held-out demonstration and path; distances are in metres between the
 translations on SE(n), in radians between the 2-D log coordinates at the goal on S²; angles
 (SE(n)) are rotation angles in radians:
 - `timed_m` / `timed_rad`: the mean over the demonstration's samples of the distance / angle at
@@ -45,9 +51,12 @@ from mg_envs.lie import s2
 from mg_policies.iflow.metrics import dtw, frechet, reproduce, shape_error
 from mg_policies.iflow.models import BOUNDED_HIDDEN, BOUNDED_STEPS
 from mg_policies.iflow.preprocess import GROUPS, NO_PREPARATION, Preparation, from_goal_coordinates, goal_coordinates
+from training.experiments import demo_ceiling
+from training.experiments.demo_ceiling import best_per_metric
+from training.experiments.lieflows_peer import LieFlowsPeer, PeerFit
 from training.train.iflow import BOX_MARGIN, fit_demonstrations
 
-PATHS = ("field", "geodesic")
+PATHS = ("field", "geodesic", "lieflows", "ceiling")
 FINAL_TIMES = (1.0, 1.5, 2.0)
 REPRODUCTION_DURATIONS = 2.0  # the field runs twice the demonstration's duration
 ARRIVAL = 0.95  # the share of the start's distance to the goal covered on "arrival" (`arrival_time`)
@@ -175,43 +184,66 @@ class DemoEvaluation:
     hidden: int = BOUNDED_HIDDEN
     box_margin: float = BOX_MARGIN
     preparation: Preparation = NO_PREPARATION
+    ceiling: bool = False
 
 
 def evaluate(
-    demos: list[np.ndarray], job: DemoEvaluation, goal: np.ndarray | None = None
+    demos: list[np.ndarray], job: DemoEvaluation, goal: np.ndarray | None = None, peer: LieFlowsPeer | None = None
 ) -> tuple[list[dict], dict, dict]:
     """(rows, meta, paths): fit on the training split, measure on the held-out one (module docstring).
-    `paths` maps "field" / "geodesic" to the held-out paths and holds the demos and the goal, for the figure."""
+    `paths` maps each path's name to its held-out paths and holds the demos and the goal, for the figure.
+    `job.ceiling` adds the `ceiling` rows (`demo_ceiling`), `peer` the `lieflows` rows (`lieflows_peer`)."""
     parts = split(len(demos), job.holdout, job.seed)
+    train = [demos[i] for i in parts.train]
     field, log, prepared = fit_demonstrations(
-        [demos[i] for i in parts.train], job.chart, goal, job.dt, model=job.model, iterations=job.iterations,
-        steps=job.steps, hidden=job.hidden, box_margin=job.box_margin, seed=job.seed, preparation=job.preparation,
+        train, job.chart, goal, job.dt, model=job.model, iterations=job.iterations, steps=job.steps,
+        hidden=job.hidden, box_margin=job.box_margin, seed=job.seed, preparation=job.preparation,
         source="the training demonstrations",
     )  # fmt: skip
     held = [demos[i] for i in parts.held_out]
-    longest = max(len(demo) for demo in held)
-    total = int(round(REPRODUCTION_DURATIONS * longest))
-    reproduced = reproduce(field, np.stack([demo[0] for demo in held]), prepared.goal, job.dt, total - 1, progress=True)
-    rows, paths = [], {"field": [], "geodesic": [], "demos": held, "goal": prepared.goal}
-    for index, demo, path in zip(parts.held_out, held, reproduced):
+    starts = np.stack([demo[0] for demo in held])
+    total = int(round(REPRODUCTION_DURATIONS * max(len(demo) for demo in held)))
+    reproduced = {"field": reproduce(field, starts, prepared.goal, job.dt, total - 1, progress=True)}
+    goals = {"field": prepared.goal, "geodesic": prepared.goal, "ceiling": prepared.goal}
+    meta = {}
+    if peer is not None:
+        fitted = peer.fit_and_reproduce(train, starts, job.dt, total - 1, job.seed)
+        reproduced["lieflows"], goals["lieflows"] = fitted.paths, fitted.goal
+        meta["lieflows"] = peer_meta(fitted, peer, prepared.goal, parts.held_out)
+    rows, paths = [], {name: [] for name in PATHS} | {"demos": held, "goal": prepared.goal}
+    for k, (index, demo) in enumerate(zip(parts.held_out, held)):
         length = int(round(REPRODUCTION_DURATIONS * len(demo)))
-        candidates = {
-            "field": path[:length],
-            "geodesic": geodesic(demo[0], prepared.goal, job.chart, len(demo), length),
-        }
-        for name, candidate in candidates.items():
-            paths[name].append(candidate)
-            row = {"path": name, "demo": index, "duration_s": round(len(demo) * job.dt, 4)}
-            rows.append(row | path_metrics(candidate, demo, prepared.goal, job.chart))
-    meta = {
+        candidates = {name: path[k][:length] for name, path in reproduced.items()}
+        candidates["geodesic"] = geodesic(demo[0], prepared.goal, job.chart, len(demo), length)
+        measured = {name: path_metrics(path, demo, goals[name], job.chart) for name, path in candidates.items()}
+        if job.ceiling:
+            moved = demo_ceiling.candidates(demo, train, prepared.goal, job.chart, length)
+            measured["ceiling"] = best_per_metric([path_metrics(p, demo, prepared.goal, job.chart) for p in moved])
+        for name in PATHS:
+            if name in measured:
+                paths[name].append(candidates.get(name))
+                rows.append({"path": name, "demo": index, "duration_s": round(len(demo) * job.dt, 4)} | measured[name])
+    meta |= {
         "fit_s": log.seconds, "mse_before": log.mse_before, "mse_after": log.mse_after,
         "diverged_at": log.diverged_at, "train": parts.train, "held_out": parts.held_out,
         "left_out": [parts.train[i] for i in prepared.left_out], "trimmed": prepared.trimmed,
         "preparation": job.preparation.config, "model": job.model, "iterations": job.iterations,
         "steps": job.steps, "hidden": job.hidden, "box_margin": job.box_margin, "holdout": job.holdout,
-        "chart": job.chart, "dt": job.dt,
+        "chart": job.chart, "dt": job.dt, "ceiling": job.ceiling,
     }  # fmt: skip
     return rows, meta, paths
+
+
+def peer_meta(fitted: PeerFit, peer: LieFlowsPeer, goal: np.ndarray, held_out: list[int]) -> dict:
+    """The LieFlows fit's settings, time, loss and versions, and how far its goal is from mg's."""
+    position = float(np.linalg.norm(fitted.goal[:3, 3] - goal[:3, 3]))
+    angle = float(angles(fitted.goal[None], goal[None], "se3")[0])
+    return {
+        "epochs": peer.epochs, "fit_s": fitted.fit_s, "final_loss": fitted.loss[-1] if fitted.loss else None,
+        "best_epoch": fitted.loss_epochs[-1] if fitted.loss_epochs else None, "versions": fitted.versions,
+        "diverged": [index for index, gone in zip(held_out, fitted.diverged) if gone],
+        "goal_from_mg_goal_m": position, "goal_from_mg_goal_rad": angle, "source": peer.source,
+    }  # fmt: skip
 
 
 def _mean_of_known(values: list[float | None]) -> float | None:
@@ -235,8 +267,9 @@ def summary_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def plot_reproductions(paths: dict, chart: str, dt: float, path: Path) -> None:
-    """The held-out demonstrations (solid) against the field's reproductions (dashed) and the
-    geodesics (dotted): two projections of the paths, and the distance to the goal over time."""
+    """The held-out demonstrations (solid) against the field's reproductions (dashed), the
+    geodesics (dotted) and LieFlows' reproductions where they were run (dash-dot): two
+    projections of the paths, and the distance to the goal over time."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -254,6 +287,8 @@ def plot_reproductions(paths: dict, chart: str, dt: float, path: Path) -> None:
             "field": (features(paths["field"][k], goal, chart), "--"),
             "geodesic": (features(paths["geodesic"][k], goal, chart), ":"),
         }
+        if paths["lieflows"]:
+            curves["LieFlows"] = (features(paths["lieflows"][k], goal, chart), "-.")
         for axis, (i, j) in zip(axes, planes):
             for label, (points, style) in curves.items():
                 axis.plot(points[:, i], points[:, j], style, color=color, lw=1.0, label=label if k == 0 else None)
@@ -272,7 +307,8 @@ def plot_reproductions(paths: dict, chart: str, dt: float, path: Path) -> None:
     axes[0].set_title(f"{len(paths['demos'])} held-out demonstrations")
     axes[-1].set_xlabel("time (s)")
     axes[-1].set_ylabel(f"distance to the goal ({'rad' if chart == 's2' else 'm'})")
-    axes[-1].set_title("solid: demonstration, dashed: field, dotted: geodesic")
+    peer = ", dash-dot: LieFlows" if paths["lieflows"] else ""
+    axes[-1].set_title(f"solid: demonstration, dashed: field, dotted: geodesic{peer}", fontsize=9)
     axes[-1].grid(alpha=0.3)
     figure.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -109,3 +109,30 @@ def test_a_failing_lieflows_worker_is_reported_with_its_stderr(tmp_path):
     message = "(?s)exited with status 1; its stderr ends: .*cannot import name 'dynamic_systems' from 'liesvf'"
     with pytest.raises(PeerError, match=message):
         peer.fit_and_reproduce(demos[:2], np.stack([demos[2][0]]), dt=0.01, steps=3, seed=0)
+
+
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        (["--lieflows", "."], "--lieflows needs --lieflows-python"),
+        (["--lieflows", ".", "--lieflows-python", sys.executable], "not a LieFlows checkout (no liesvf/__init__.py)"),
+    ],
+)
+def test_lasa_s2_checks_its_lieflows_options_before_any_fit(tmp_path, capsys, options, message):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["eval", "lasa-s2", "--shapes", "Angle", "--models", "bounded", *options,
+              "--json", str(tmp_path / "out.json")])  # fmt: skip
+    assert exit_info.value.code == 2 and message in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(None in LIEFLOWS, reason="needs MG_LIEFLOWS (a LieFlows checkout) and MG_LIEFLOWS_PYTHON")
+def test_lieflows_s2_rows_sit_beside_the_fields_rows(tmp_path):
+    out = tmp_path / "lasa.json"
+    main(["eval", "lasa-s2", "--shapes", "Angle", "--models", "bounded", "--iterations", "3", "--lieflows",
+          LIEFLOWS[0], "--lieflows-python", LIEFLOWS[1], "--lieflows-epochs", "1", "--json", str(out)])  # fmt: skip
+    rows = {row["model"]: row for row in json.loads(out.read_text())["rows"]}
+    assert set(rows) == {"bounded", "lieflows"} and rows["lieflows"]["shape"] == "Angle"
+    assert 0 <= rows["lieflows"]["instability_pct"] <= 100 and np.isfinite(rows["lieflows"]["mse"])
+    assert (tmp_path / "lasa" / "checkpoints" / "lieflows_Angle_reproductions.npy").is_file()

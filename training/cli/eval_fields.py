@@ -19,6 +19,7 @@ def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
     from mg_policies.iflow.models import MODELS
     from training.arguments import parse_list
     from training.experiments.lasa import (
+        LieFlowsS2Job,
         lasa_s2_iterations,
         lasa_s2_jobs,
         plot_antipode_fields,
@@ -26,6 +27,7 @@ def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
         plot_reproductions,
         reproductions_path,
         run_lasa_s2_job,
+        run_lieflows_s2_job,
         summary_rows,
     )
     from training.report import report, run_metadata
@@ -33,6 +35,7 @@ def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
 
     models = parse_list(args.models, MODELS, "models")
     shapes = parse_list(args.shapes, LASA_SHAPES, "shapes")
+    peer = lieflows_peer(args)
     out = results_folder(args.out, args.json, "runs/lasa_s2")
     checkpoints = out / "checkpoints"
     radius = LIEFLOWS_RADIUS if args.radius is None else args.radius
@@ -40,6 +43,13 @@ def cmd_eval_lasa_s2(args: argparse.Namespace) -> None:
     jobs = lasa_s2_jobs(shapes, args.seed, iterations, str(checkpoints), radius)
     meta = run_metadata(args.seed, iterations=iterations, radius=radius, checkpoints=str(checkpoints))
     rows = run_jobs(run_lasa_s2_job, jobs, desc="eval lasa-s2", unit="fit", **runner_kwargs(args))
+    if peer is not None:
+        meta["lieflows"] = {"epochs": peer.epochs, "source": peer.source}
+        peer_jobs = [
+            LieFlowsS2Job(shape, args.seed, peer.python, peer.source, peer.epochs, radius, str(checkpoints))
+            for shape in shapes
+        ]
+        rows += run_jobs(run_lieflows_s2_job, peer_jobs, desc="LieFlows lasa-s2", unit="fit", **runner_kwargs(args))
     report("eval lasa-s2", rows, meta, args.json)
     print()
     report("eval lasa-s2 summary", summary_rows(rows), meta, None)
@@ -139,6 +149,8 @@ def cmd_eval_demos(args: argparse.Namespace) -> None:
     from training.report import report, run_metadata
     from training.train.iflow import read_inputs
 
+    if args.lieflows is not None and args.chart != "se3":
+        raise UsageError(f"--lieflows runs LieFlows' SE(3) model here (--chart se3), not --chart {args.chart}")
     peer = lieflows_peer(args)
     demos, goal = read_inputs(args.demos, args.format, args.chart, args.goal, args.dt)
     out = results_folder(args.out, args.json, "runs/demos")
@@ -163,8 +175,6 @@ def lieflows_peer(args: argparse.Namespace):
         if args.lieflows_python is not None:
             raise UsageError("--lieflows-python names the Python of --lieflows DIR, which is missing")
         return None
-    if args.chart != "se3":
-        raise UsageError(f"--lieflows runs LieFlows' SE(3) model (--chart se3), not --chart {args.chart}")
     if args.lieflows_python is None:
         raise UsageError("--lieflows needs --lieflows-python: the Python of a venv where LieFlows runs")
     from training.experiments.lieflows_peer import LieFlowsPeer
@@ -180,6 +190,17 @@ def lasa_radius(text: str) -> float:
     if radius >= math.pi:
         raise argparse.ArgumentTypeError(f"must be below pi (the first cover), got {text}")
     return radius
+
+
+def add_lieflows_arguments(parser, what: str, epochs: int, budget: str) -> None:
+    """`--lieflows DIR --lieflows-python PY --lieflows-epochs N`: the authors' LieFlows beside mg's fields."""
+    peer = parser.add_argument_group(f"the authors' LieFlows: {what} (training/experiments/lieflows_worker.py)")
+    peer.add_argument("--lieflows", metavar="DIR", default=None, help="a robotgradient/LieFlows checkout")
+    peer.add_argument("--lieflows-python", metavar="PY", default=None, help="the Python of a venv where it runs")
+    peer.add_argument(
+        "--lieflows-epochs", type=positive_int, default=epochs,
+        help=f"its training epochs (default {epochs}: {budget}; its scripts ask 40,000)",
+    )  # fmt: skip
 
 
 def add_eval_lasa_s2(subparsers) -> None:
@@ -204,6 +225,7 @@ def add_eval_lasa_s2(subparsers) -> None:
     lasa_s2.add_argument(
         "--out", type=output_folder, default=None, help="figures and checkpoints (default: the JSON path without .json)"
     )
+    add_lieflows_arguments(lasa_s2, "its S² model on each shape", 100, "~10x the bounded field's fit here")
     add_job_arguments(lasa_s2)
     lasa_s2.set_defaults(run=cmd_eval_lasa_s2)
 
@@ -286,13 +308,7 @@ def add_eval_demos(subparsers) -> None:
         "--ceiling", action="store_true",
         help="also the best training demonstration moved to each held-out start, per metric (a bound on imitation)",
     )  # fmt: skip
-    peer = demos.add_argument_group("the authors' LieFlows model on the same split (SE(3))")
-    peer.add_argument("--lieflows", metavar="DIR", default=None, help="a robotgradient/LieFlows checkout")
-    peer.add_argument("--lieflows-python", metavar="PY", default=None, help="the Python of a venv where it runs")
-    peer.add_argument(
-        "--lieflows-epochs", type=positive_int, default=25,
-        help="its training epochs (default 25: 9x mg's fit time on 50 pouring demos here; its script asks 40,000)",
-    )  # fmt: skip
+    add_lieflows_arguments(demos, "its SE(3) model on the same split", 25, "9x mg's fit time on 50 pouring demos here")
     demos.add_argument(
         "--out", type=output_folder, default=None, help="the figure (default: the JSON path without .json)"
     )

@@ -48,6 +48,7 @@ from mg_envs.s2_field.lasa import LIEFLOWS_RADIUS, lasa_on_sphere, load_lasa
 from mg_policies.iflow import MLPVectorField, S2Chart, StableVectorField, fit, metrics, save_checkpoint
 from mg_policies.iflow.euclidean import EuclideanIFlow, fit_euclidean
 from mg_policies.iflow.models import build_field as build_named_field
+from training.experiments.lieflows_peer import LieFlowsPeer
 
 STARTS = 500
 ROLLOUT_DT = 0.05  # s, Euler step on S² of the instability roll-outs
@@ -140,6 +141,49 @@ def run_lasa_s2_job(job: LasaS2Job) -> dict[str, Any]:
         "instability_pct": unstable,
         "train_time_s": log.seconds,
         "diverged_at": log.diverged_at,  # None, or where fit stopped (mg_policies.iflow.fit)
+    }
+
+
+@dataclass(frozen=True)
+class LieFlowsS2Job:
+    """The authors' LieFlows S² model on one shape (`lieflows_peer`, in its own venv)."""
+
+    shape: str
+    seed: int
+    python: str
+    source: str
+    epochs: int
+    radius: float = LIEFLOWS_RADIUS
+    reproductions_dir: str | None = None
+
+
+def run_lieflows_s2_job(job: LieFlowsS2Job) -> dict[str, Any]:
+    """Fit LieFlows' S² model by its own pipeline on the shape's tangent coordinates and measure
+    it as `run_lasa_s2_job` does: reproductions from the demonstrations' starts (its own Euler
+    steps in the tangent plane every `demos.dt`), and the share of the same `STARTS` uniform
+    starts left further than `TOLERANCE` from the goal after `HORIZON_S` (its Euler steps every
+    `ROLLOUT_DT`, as mg's fields are rolled out; ‖ξ‖ is the distance to the goal)."""
+    demos = lasa_on_sphere(job.shape, radius=job.radius)
+    goal = torch.as_tensor(demos.goal, dtype=torch.float64)
+    starts = metrics.uniform_starts(STARTS, goal, torch.Generator().manual_seed(job.seed))
+    start_coords = s2.log_coords(goal.expand_as(starts), starts).numpy()
+    samples = demos.tangent.shape[1]
+    fitted = LieFlowsPeer(job.python, job.source, job.epochs).fit_and_reproduce(
+        list(demos.tangent), demos.tangent[:, 0], demos.dt, samples - 1, job.seed, chart="s2",
+        far=(start_coords, round(HORIZON_S / ROLLOUT_DT), ROLLOUT_DT),
+    )  # fmt: skip
+    reproduced = fitted.paths
+    if job.reproductions_dir is not None:
+        Path(job.reproductions_dir).mkdir(parents=True, exist_ok=True)
+        np.save(Path(job.reproductions_dir) / f"lieflows_{job.shape}_reproductions.npy", reproduced)
+    final = np.linalg.norm(fitted.far_final, axis=1)
+    return {
+        "model": "lieflows",
+        "shape": job.shape,
+        **reproduction_errors(reproduced, demos),
+        "instability_pct": float(100.0 * np.mean(final > TOLERANCE)),
+        "train_time_s": fitted.fit_s,
+        "diverged_at": None,
     }
 
 

@@ -40,6 +40,7 @@ class PeerFit:
     loss_epochs: list[int]
     loss: list[float]
     versions: dict
+    far_final: np.ndarray | None = None
 
 
 class LieFlowsPeer:
@@ -55,15 +56,25 @@ class LieFlowsPeer:
         self.python, self.source, self.epochs = executable, str(Path(source).resolve()), epochs
 
     def fit_and_reproduce(
-        self, train: list[np.ndarray], starts: np.ndarray, dt: float, steps: int, seed: int
-    ) -> PeerFit:
-        """Fit LieFlows' SE(3) model on `train` (T, 4, 4) and roll it out `steps` Euler steps of `dt`
-        from each of `starts` (K, 4, 4), on as many torch threads as this process uses."""
-        settings = {"dt": dt, "epochs": self.epochs, "steps": steps, "seed": seed, "threads": torch.get_num_threads()}
+        self, train: list[np.ndarray], starts: np.ndarray, dt: float, steps: int, seed: int,
+        chart: str = "se3", rollout_dt: float | None = None, far: tuple[np.ndarray, int, float] | None = None,
+    ) -> PeerFit:  # fmt: skip
+        """Fit LieFlows' model of `chart` on `train` (SE(3): (T, 4, 4) poses; S²: (T, 2) tangent
+        coordinates at the goal) sampled every `dt`, and roll it out `steps` Euler steps of
+        `rollout_dt` (default `dt`) from each of `starts` (K, 4, 4) or (K, 2), on as many torch
+        threads as this process uses (the worker's docstring). `far` (S²): (starts (M, 2), steps, dt)
+        of a second rollout, of which only the end points come back (`PeerFit.far_final`)."""
+        settings = {
+            "chart": chart, "dt": dt, "epochs": self.epochs, "steps": steps, "rollout_dt": rollout_dt or dt,
+            "seed": seed, "threads": torch.get_num_threads(),
+        }  # fmt: skip
+        arrays = {f"train_{i}": demo for i, demo in enumerate(train)} | {"starts": starts}
+        if far is not None:
+            arrays["far_starts"], settings["far_steps"], settings["far_dt"] = far
         environment = dict(os.environ, PYTHONPATH=self.source)
         with tempfile.TemporaryDirectory(prefix="mg-lieflows-") as folder:
             request, out = Path(folder) / "request.npz", Path(folder) / "out.npz"
-            np.savez(request, **{f"train_{i}": demo for i, demo in enumerate(train)}, starts=starts)
+            np.savez(request, **arrays)
             with tempfile.TemporaryFile(mode="w+") as stderr:
                 command = [self.python, str(WORKER), str(request), str(out), json.dumps(settings)]
                 pipes = {"stdout": subprocess.PIPE, "stderr": stderr, "text": True, "env": environment}
@@ -84,4 +95,5 @@ class LieFlowsPeer:
                     paths=reply["paths"], goal=reply["goal"], diverged=reply["diverged"].tolist(),
                     fit_s=float(reply["fit_s"]), loss_epochs=reply["loss_epochs"].tolist(),
                     loss=reply["loss"].tolist(), versions=json.loads(str(reply["versions"])),
+                    far_final=reply["far_final"] if "far_final" in reply.files else None,
                 )  # fmt: skip

@@ -191,7 +191,7 @@ def evaluate(
     demos: list[np.ndarray], job: DemoEvaluation, goal: np.ndarray | None = None, peer: LieFlowsPeer | None = None
 ) -> tuple[list[dict], dict, dict]:
     """(rows, meta, paths): fit on the training split, measure on the held-out one (module docstring).
-    `paths` maps each path's name to its held-out paths and holds the demos and the goal, for the figure.
+    `paths` maps each reproduced path's name to its held-out paths and holds the demos and the goal, for the figure.
     `job.ceiling` adds the `ceiling` rows (`demo_ceiling`), `peer` the `lieflows` rows (`lieflows_peer`)."""
     parts = split(len(demos), job.holdout, job.seed)
     train = [demos[i] for i in parts.train]
@@ -219,10 +219,10 @@ def evaluate(
         if job.ceiling:
             moved = demo_ceiling.candidates(demo, train, prepared.goal, job.chart, length)
             measured["ceiling"] = best_per_metric([path_metrics(p, demo, prepared.goal, job.chart) for p in moved])
-        for name in PATHS:
-            if name in measured:
-                paths[name].append(candidates.get(name))
-                rows.append({"path": name, "demo": index, "duration_s": round(len(demo) * job.dt, 4)} | measured[name])
+        for name in (name for name in PATHS if name in measured):
+            if name in candidates:  # the ceiling is per metric, no one path
+                paths[name].append(candidates[name])
+            rows.append({"path": name, "demo": index, "duration_s": round(len(demo) * job.dt, 4)} | measured[name])
     meta |= {
         "fit_s": log.seconds, "mse_before": log.mse_before, "mse_after": log.mse_after,
         "diverged_at": log.diverged_at, "train": parts.train, "held_out": parts.held_out,

@@ -181,7 +181,7 @@ def run_lieflows_s2_job(job: LieFlowsS2Job) -> dict[str, Any]:
         "model": "lieflows",
         "shape": job.shape,
         **reproduction_errors(reproduced, demos),
-        "instability_pct": float(100.0 * np.mean(final > TOLERANCE)),
+        "instability_pct": float(100.0 * np.mean(~(final <= TOLERANCE))),  # a non-finite end did not arrive
         "train_time_s": fitted.fit_s,
         "diverged_at": None,
     }

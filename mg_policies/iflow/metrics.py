@@ -150,10 +150,11 @@ def instability_pct(
     seed: int = 0,
 ) -> float:
     """Percentage of `starts` uniform starts on S² further than `tolerance` rad from the goal
-    after `horizon_s` seconds of the field (exact antipodes excluded)."""
+    after `horizon_s` seconds of the field (exact antipodes excluded); an end that is not a number
+    (the field diverged) counts as further."""
     points = uniform_starts(starts, goal, torch.Generator().manual_seed(seed))
     final = rollout_s2(velocity, points, goal, dt, round(horizon_s / dt))[:, -1]
-    failed = s2.distance(final, goal.expand_as(final)) > tolerance
+    failed = ~(s2.distance(final, goal.expand_as(final)) <= tolerance)  # a NaN end (a diverged field) failed
     return float(100.0 * failed.double().mean())
 
 

@@ -123,3 +123,10 @@ def test_shape_error_ignores_timing_but_not_the_path():
     assert metrics.shape_error(fast, slow) < 1e-3
     assert metrics.shape_error(fast, np.stack([s, s], 1)) > 0.05  # the chord is another path
     np.testing.assert_array_equal(metrics.arc_length_resample(np.zeros((5, 2)), 4), np.zeros((4, 2)))
+
+
+def test_instability_counts_a_rollout_that_leaves_the_numbers_as_failed():
+    def overflowing(x, g):  # a diverged fit: its velocities are not numbers
+        return torch.full_like(x, float("nan"))
+
+    assert metrics.instability_pct(overflowing, NORTH, starts=20, horizon_s=1.0) == 100.0

@@ -186,6 +186,13 @@ def cumulative_length(path: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
 
 
+def arc_length_progress(path: np.ndarray) -> np.ndarray:
+    """(T,) the share of the polyline ``path`` (T, d)'s length covered at each point, 0 to 1
+    (evenly spaced by index for a path that never moves)."""
+    length = cumulative_length(path)
+    return length / length[-1] if length[-1] > 0 else np.linspace(0.0, 1.0, len(path))
+
+
 def arc_length_resample(path: np.ndarray, count: int = 100) -> np.ndarray:
     """(count, d) points at equal arc-length steps along the polyline ``path`` (T, d): its shape
     whatever its timing (a path that never moves gives its first point ``count`` times)."""

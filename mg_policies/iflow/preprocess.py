@@ -38,7 +38,7 @@ import torch
 from scipy.signal import savgol_filter
 
 from mg_envs.lie import s2, se2, se3
-from mg_policies.iflow.metrics import cumulative_length
+from mg_policies.iflow.metrics import arc_length_progress
 
 MANIFOLDS = ("s2", "se2", "se3")
 GROUPS = {"se2": se2, "se3": se3}
@@ -160,9 +160,7 @@ def _resample(xi: np.ndarray, length: int) -> np.ndarray:
 
 
 def _align_end(xi: np.ndarray) -> np.ndarray:
-    length = cumulative_length(xi)
-    progress = length / length[-1] if length[-1] > 0 else np.linspace(0.0, 1.0, len(xi))
-    return xi - progress[:, None] * xi[-1]
+    return xi - arc_length_progress(xi)[:, None] * xi[-1]
 
 
 def prepare(

@@ -149,3 +149,14 @@ def test_eval_demos_measures_fields_on_s2_and_se2(tmp_path, chart, make):
     # these demonstrations are geodesics to the goal at a constant rate: the baseline retraces them
     assert all(row["shape_m"] < 1e-6 and row["timed_m"] < 1e-9 for row in geodesic_rows)
     assert (tmp_path / "demos" / "reproductions.png").is_file()
+
+
+@pytest.mark.parametrize("command", [["train", "iflow", "--out", "f.pt"], ["eval", "demos"]])
+def test_the_command_line_defaults_are_the_models_own(command):
+    """The parser keeps literals (`mg` starts without importing torch): they must be the constants."""
+    from mg_policies.iflow.models import BOUNDED_HIDDEN, BOUNDED_STEPS
+    from training.cli.main import build_parser
+    from training.train.iflow import BOX_MARGIN
+
+    args = build_parser().parse_args([*command, "--demos", "d.npy", "--chart", "se3"])
+    assert (args.steps, args.hidden, args.box_margin) == (BOUNDED_STEPS, BOUNDED_HIDDEN, BOX_MARGIN)

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mg_policies.iflow.metrics import cumulative_length
+from mg_policies.iflow.metrics import arc_length_progress
 from mg_policies.iflow.preprocess import from_goal_coordinates, goal_coordinates
 
 
@@ -24,8 +24,7 @@ def anchored(demo: np.ndarray, start: np.ndarray, goal: np.ndarray, chart: str) 
     first point and not at all at its last, in proportion to the arc length still ahead."""
     xi = goal_coordinates(demo, goal, chart)
     offset = goal_coordinates(start[None], goal, chart)[0] - xi[0]
-    length = cumulative_length(xi)
-    ahead = 1 - (length / length[-1] if length[-1] > 0 else np.linspace(0.0, 1.0, len(xi)))
+    ahead = 1 - arc_length_progress(xi)
     return from_goal_coordinates(xi + ahead[:, None] * offset, goal, chart)
 
 

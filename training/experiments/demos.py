@@ -204,7 +204,7 @@ def evaluate(
     starts = np.stack([demo[0] for demo in held])
     total = int(round(REPRODUCTION_DURATIONS * max(len(demo) for demo in held)))
     reproduced = {"field": reproduce(field, starts, prepared.goal, job.dt, total - 1, progress=True)}
-    goals = {"field": prepared.goal, "geodesic": prepared.goal, "ceiling": prepared.goal}
+    goals = {"field": prepared.goal, "geodesic": prepared.goal}
     meta = {}
     if peer is not None:
         fitted = peer.fit_and_reproduce(train, starts, job.dt, total - 1, job.seed)

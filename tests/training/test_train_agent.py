@@ -1,6 +1,7 @@
 """`mg train ENV_ID --algo ...` and `mg eval policy`: runs, their files, resuming, errors."""
 
 import csv
+import functools
 import json
 
 import numpy as np
@@ -231,3 +232,67 @@ def test_ctrl_c_keeps_the_partial_epoch_and_a_resume_records_its_budget(tmp_path
     main([*command, "--timesteps", "120", "--resume"])
     assert [int(row["timesteps"]) for row in rows_of(out / "progress.csv")] == [49, 139]  # whole 30-step rollouts
     assert json.loads((out / "run.json").read_text())["timesteps"] == 120
+
+
+@pytest.mark.slow  # end to end, over ten seconds: .ci/run's second pass
+def test_sac_with_her_keeps_the_goals_resumes_its_episodes_and_reloads(tmp_path, capsys):
+    out = tmp_path / "run"
+    command = ["train", "mg/PuckHit-v0", "--algo", "sac", "--her", "--epoch-steps", "100",
+               "--env-kwargs", '{"max_episode_steps": 40}',
+               "--hyperparameters", '{"learning_starts": 90, "buffer_size": 1000}', "--out", str(out)]  # fmt: skip
+    main([*command, "--timesteps", "200"])
+    assert json.loads((out / "run.json").read_text())["her"] is True
+    with np.load(out / "replay_buffer.npz") as saved:
+        assert {"observations.desired_goal", "next_observations.achieved_goal", "ep_length"} <= set(saved.files)
+        assert int(saved["her.current_ep_start"][0]) == 200  # 5 whole episodes of 40 steps
+        infos = json.loads(str(saved["her.infos"]))
+        assert len(infos) == 200 and {"table_contact", "diverged"} <= set(infos[0][0])  # what compute_reward reads
+        assert list(saved["ep_length"][:, 0]) == [40] * 200
+    main([*command, "--timesteps", "230", "--resume"])  # stops mid-episode: 30 of 40 steps
+    assert "hindsight goals' episodes" in capsys.readouterr().out
+    with np.load(out / "replay_buffer.npz") as saved:
+        assert int(saved["pos"]) == 230 and int(saved["her.current_ep_start"][0]) == 200
+    main([*command, "--timesteps", "260", "--resume"])  # the 30 steps in progress end as an episode of their own
+    with np.load(out / "replay_buffer.npz") as saved:
+        assert list(saved["ep_length"][200:230, 0]) == [30] * 30 and int(saved["her.current_ep_start"][0]) == 230
+    main(["eval", "policy", str(out), "--episodes", "2", "--seed", "3", "--json", str(tmp_path / "eval.json")])
+    rows = json.loads((tmp_path / "eval.json").read_text())["rows"]
+    assert [row["steps"] for row in rows] == [40, 40]
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["mg/PuckHit-v0", "--algo", "ppo", "--her"], "--her needs an off-policy algorithm"),
+        (["mg/GraspMug-v0", "--algo", "sac", "--her"], "--her relabels the goals of a GoalEnv; mg/GraspMug-v0"),
+        (
+            ["mg/PuckHit-v0", "--algo", "sac", "--her", "--envs", "2", "--hyperparameters", '{"learning_starts": 100}'],
+            "--her samples finished episodes only: learning_starts must be at least 6001 (2 envs x 3000 agent steps",
+        ),
+    ],  # fmt: skip
+)
+def test_her_needs_an_off_policy_algorithm_and_a_goal_env(tmp_path, extra, message, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["train", *extra, "--timesteps", "10", "--out", str(tmp_path / "run")])
+    assert exit_info.value.code == 2
+    assert capsys.readouterr().err.splitlines()[-1].startswith(f"mg: error: {message}")
+    assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize("algo", ["sac", "td3", "ppo"])
+def test_prior_start_makes_the_untrained_agents_mean_action_zero(algo):
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from training.train.run_config import RunConfig, make_env
+    from training.train.sb3 import new_model
+
+    hyperparameters = {"policy_kwargs": {"net_arch": [16]}, **({"use_sde": True} if algo == "sac" else {})}
+    actions = {}
+    for prior_start in (False, True):
+        config = RunConfig("mg/PuckHit-v0", algo, hyperparameters={**hyperparameters, "prior_start": prior_start})
+        vec_env = DummyVecEnv([functools.partial(make_env, config)])
+        model = new_model(config, vec_env)
+        actions[prior_start] = model.predict(vec_env.reset(), deterministic=True)[0]
+        assert config.hyperparameters == {**hyperparameters, "prior_start": prior_start}  # SB3 wrote into a copy
+    assert np.abs(actions[False]).max() > 1e-3
+    assert np.array_equal(actions[True], np.zeros_like(actions[True]))

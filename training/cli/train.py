@@ -26,6 +26,7 @@ def cmd_train_agent(args: argparse.Namespace) -> None:
         envs=args.envs,
         epoch_steps=args.epoch_steps,
         vectorization=args.vectorization,
+        her=args.her,
     )
     try:
         summary = train_agent(config, args.out, resume=args.resume, trust_run_folder=args.trust_run_folder)
@@ -114,6 +115,12 @@ def add_train_agent(trainers) -> None:
         default="subprocess",
         help="subprocess: one env per process; batched: all in this one, their structured policy solved for all "
         "at once (needs --wrapper; SB3's algorithms); batched-subprocess: batched groups, one process per core",
+    )
+    agent.add_argument(
+        "--her",
+        action="store_true",
+        help="hindsight experience replay (SAC, TD3, DDPG on a goal-conditioned env): the agent sees the Dict "
+        "observation and the replay buffer relabels its goals (4 future goals per transition)",
     )
     agent.add_argument(
         "--epoch-steps", type=positive_int, default=3000, help="agent steps per logged epoch (default 3000)"

@@ -2,7 +2,9 @@
 4.4-4.5.3, Fig. 4.12), with Stable-Baselines3 (ppo, sac, td3, ddpg) or torchrl (torchrl-ppo).
 
 The agent sees the env's observation flattened (a `GoalEnv`'s observation, achieved and
-desired goals, one vector) and acts on the wrapper's normalised action space
+desired goals, one vector), or with `--her` (SAC, TD3, DDPG on a `GoalEnv`) as its Dict, whose
+goals SB3's `HerReplayBuffer` relabels (`training.train.sb3.her_hyperparameters`), and acts on
+the wrapper's normalised action space
 (`mg_policies.wrappers.structured_wrapper`). A run's folder holds:
 
 - `run.json`: the configuration (env, wrapper, algorithm, hyperparameters, seed, budget) that
@@ -31,7 +33,15 @@ from mg_envs.errors import UsageError
 from training.train.checkpoints import Checkpoints
 from training.train.epoch_log import EpochLog
 from training.train.hyperparameters import check_hyperparameters
-from training.train.run_config import ALGOS, VECTORIZATIONS, RunConfig, default_hyperparameters, make_env
+from training.train.run_config import (
+    ALGOS,
+    HER_ALGOS,
+    VECTORIZATIONS,
+    RunConfig,
+    agent_steps_per_episode,
+    default_hyperparameters,
+    make_env,
+)
 
 
 def train_agent(
@@ -50,6 +60,8 @@ def train_agent(
         raise UsageError(f"unknown --vectorization {config.vectorization!r}; choose from {list(VECTORIZATIONS)}")
     if config.vectorization.startswith("batched") and (config.wrapper == "none" or config.algo == "torchrl-ppo"):
         raise UsageError("--vectorization batched steps the envs of a structured policy (--wrapper), for SB3's algos")
+    if config.her and config.algo not in HER_ALGOS:
+        raise UsageError(f"--her needs an off-policy algorithm {list(HER_ALGOS)}, not --algo {config.algo}")
     if config.algo == "torchrl-ppo" and importlib.util.find_spec("torchrl") is None:
         raise UsageError("--algo torchrl-ppo needs torchrl: pip install 'mg[torchrl]' (pip install -e '.[torchrl]')")
     checkpoints = Checkpoints(out)
@@ -74,6 +86,8 @@ def train_agent(
         check_hyperparameters(config.algo, config.hyperparameters)
         env = make_env(config)  # a bad env, wrapper or argument fails here, before any file is written
         try:
+            if config.her:
+                config.hyperparameters = her_learning_starts(config, env)
             if config.algo != "torchrl-ppo":
                 from training.train.sb3 import check_model
 
@@ -98,3 +112,20 @@ def train_agent(
     finally:
         log.close()
     return {"timesteps": log.state.timesteps, "epochs": log.state.epochs, "last_epoch": log.last_row}
+
+
+def her_learning_starts(config: RunConfig, env) -> dict[str, Any]:
+    """The run's hyperparameters with a `learning_starts` that lets HER's first sample find
+    finished episodes (SB3's HerReplayBuffer samples only those, and fails before): by default
+    one whole episode of every env; a smaller one given is a usage error."""
+    longest = agent_steps_per_episode(env)
+    if longest is None:
+        raise UsageError(f"--her needs episodes of bounded length; {config.env_id} has no time limit")
+    first = config.envs * longest + 1
+    given = config.hyperparameters.get("learning_starts")
+    if given is not None and given < first:
+        raise UsageError(
+            f"--her samples finished episodes only: learning_starts must be at least {first} "
+            f"({config.envs} envs x {longest} agent steps per episode, + 1), got {given}"
+        )
+    return {**config.hyperparameters, "learning_starts": first if given is None else given}

@@ -9,6 +9,7 @@ defaults for torchrl-ppo); `--hyperparameters JSON` overrides either.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -24,6 +25,7 @@ from training.train.hyperparameters import check_hyperparameters
 # together in the trainer's process, their structured policies solved in one call per inner step,
 # or in such batched groups, one worker process per core
 VECTORIZATIONS = ("subprocess", "batched", "batched-subprocess")
+HER_ALGOS = ("sac", "td3", "ddpg")  # SB3's off-policy algorithms, which take HerReplayBuffer
 ALGOS = ALGORITHMS  # what --algo takes: the SB3 algorithms (ppo, sac, td3, ddpg) and torchrl-ppo
 TORCHRL_DEFAULTS = {  # SB3's PPO defaults, 128-128 networks
     "learning_rate": 3e-4,
@@ -51,6 +53,7 @@ class RunConfig:
     envs: int = 1
     epoch_steps: int = 3000
     vectorization: str = "subprocess"  # VECTORIZATIONS; runs written before it existed are "subprocess"
+    her: bool = False  # hindsight experience replay on a GoalEnv's goals; runs written before it: False
 
     def write(self, out: Path) -> None:
         text = json.dumps(asdict(self), indent=2) + "\n"
@@ -79,6 +82,8 @@ class RunConfig:
         for name in ("env_kwargs", "wrapper_kwargs", "hyperparameters"):
             if not isinstance(getattr(self, name), dict):
                 raise UsageError(f"{path}: {name} must be a JSON object, got {getattr(self, name)!r}")
+        if not isinstance(self.her, bool):
+            raise UsageError(f"{path}: her must be true or false, got {self.her!r}")
         for name in ("timesteps", "envs", "epoch_steps", "seed"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < (0 if name == "seed" else 1):
@@ -93,6 +98,8 @@ class RunConfig:
             raise UsageError(
                 f"{path}: unknown vectorization {self.vectorization!r}; choose from {list(VECTORIZATIONS)}"
             )
+        if self.her and self.algo not in HER_ALGOS:
+            raise UsageError(f"{path}: her needs an off-policy algorithm {list(HER_ALGOS)}, not {self.algo!r}")
 
 
 def read_json_object(path: Path, prefix: str = "") -> dict[str, Any]:
@@ -115,8 +122,10 @@ def default_hyperparameters(algo: str, env_id: str) -> dict[str, Any]:
     return dict(TORCHRL_DEFAULTS) if algo == "torchrl-ppo" else {}
 
 
-def make_env(config: RunConfig, render_mode: str | None = None) -> gym.Env:
-    """The env the agent acts in: made, wrapped by the structured policy, observation flattened."""
+def make_env(config: RunConfig, render_mode: str | None = None, flatten: bool = True) -> gym.Env:
+    """The env the agent acts in: made, wrapped by the structured policy, a Dict observation
+    flattened (kept as it is with `her`, whose replay buffer relabels its goals, or when not
+    `flatten`, for a controller that reads the Dict)."""
     from mg_policies.wrappers import structured_wrapper
     from training.arguments import make_env as make_registered
 
@@ -127,6 +136,30 @@ def make_env(config: RunConfig, render_mode: str | None = None) -> gym.Env:
     except (TypeError, ValueError, FileNotFoundError) as error:  # CheckpointError is a ValueError
         wrapper = f"{config.wrapper!r} {config.wrapper_kwargs}"
         raise UsageError(f"cannot wrap {config.env_id} with {wrapper}: {error}") from None
-    if isinstance(env.observation_space, gym.spaces.Dict):
+    if config.her:
+        require_goal_env(env, config.env_id)
+    elif flatten and isinstance(env.observation_space, gym.spaces.Dict):
         env = gym.wrappers.FlattenObservation(env)
     return env
+
+
+def agent_steps_per_episode(env: gym.Env) -> int | None:
+    """The most agent steps an episode of `env` lasts: its time limit (gymnasium's `TimeLimit`)
+    in env steps, over each structured-policy wrapper's inner steps; None without a limit."""
+    limit, inner_steps, layer = None, 1, env
+    while isinstance(layer, gym.Wrapper):
+        if isinstance(layer, gym.wrappers.TimeLimit):
+            limit = layer._max_episode_steps
+        inner_steps *= getattr(layer, "inner_steps", 1)
+        layer = layer.env
+    return None if limit is None else math.ceil(limit / inner_steps)
+
+
+def require_goal_env(env: gym.Env, env_id: str) -> None:
+    """UsageError unless `env` is goal-conditioned as HER needs: a Dict observation of
+    `observation`, `achieved_goal` and `desired_goal`, and a `compute_reward`."""
+    keys = set(env.observation_space.spaces) if isinstance(env.observation_space, gym.spaces.Dict) else set()
+    if not {"observation", "achieved_goal", "desired_goal"} <= keys or not callable(
+        getattr(env.unwrapped, "compute_reward", None)
+    ):
+        raise UsageError(f"--her relabels the goals of a GoalEnv; {env_id} (as wrapped) is not one")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import functools
 import os
@@ -48,18 +49,56 @@ def new_model(config: RunConfig, vec_env):
     """A fresh SB3 model of the run: its algorithm and hyperparameters on the env's spaces."""
     from stable_baselines3.common.noise import NormalActionNoise
 
-    hyper = dict(config.hyperparameters)
+    hyper = copy.deepcopy(config.hyperparameters)  # SB3 writes into policy_kwargs (use_sde): not into run.json
+    prior_start = hyper.pop("prior_start", False)
     noise_std = hyper.pop("action_noise_std", None)
     if noise_std is not None:
         dim = vec_env.action_space.shape[0]
         hyper["action_noise"] = NormalActionNoise(np.zeros(dim), np.full(dim, float(noise_std)))
     if config.algo == "ppo" and "n_steps" in hyper:  # the thesis's 600 steps per fit, over all envs
         hyper["n_steps"] = max(1, hyper["n_steps"] // config.envs)
+    policy = "MlpPolicy"
+    if config.her:
+        policy, hyper = "MultiInputPolicy", her_hyperparameters(hyper)
     try:
-        model = sb3_class(config.algo)("MlpPolicy", vec_env, seed=config.seed, device="cpu", verbose=0, **hyper)
+        model = sb3_class(config.algo)(policy, vec_env, seed=config.seed, device="cpu", verbose=0, **hyper)
     except (TypeError, ValueError, AssertionError) as error:
         raise UsageError(f"bad --hyperparameters for {config.algo}: {error}") from None
+    if prior_start:
+        start_at_prior(model)
     return _quiet(model)
+
+
+def start_at_prior(model) -> None:
+    """Zero the output layer of the model's action mean (SAC's and TD3's actor, PPO's action
+    net), so that the untrained agent's mean action is 0: through a structured-policy wrapper,
+    the untrained structured policy itself (its zero action), which exploration then varies;
+    the usual start of residual RL. Hyperparameter `prior_start`."""
+    import torch
+
+    policy = model.policy
+    head = policy.action_net if hasattr(policy, "action_net") else policy.actor.mu
+    last = [layer for layer in head.modules() if isinstance(layer, torch.nn.Linear)][-1]
+    with torch.no_grad():
+        last.weight.zero_()
+        last.bias.zero_()
+    if hasattr(policy, "actor_target"):  # TD3 and DDPG: the target actor starts as the actor
+        policy.actor_target.load_state_dict(policy.actor.state_dict())
+
+
+def her_hyperparameters(hyper: dict) -> dict:
+    """`hyper` with SB3's HerReplayBuffer: 4 relabelled goals per transition from the same
+    episode's future (Andrychowicz et al. 2017, "future", k = 4), each transition's info kept
+    for the env's `compute_reward` (the puck's table penalty reads it), unless
+    `replay_buffer_kwargs` says otherwise."""
+    from stable_baselines3 import HerReplayBuffer
+
+    buffer = {"n_sampled_goal": 4, "goal_selection_strategy": "future", "copy_info_dict": True}
+    return {
+        **hyper,
+        "replay_buffer_class": HerReplayBuffer,
+        "replay_buffer_kwargs": {**buffer, **hyper.get("replay_buffer_kwargs", {})},
+    }
 
 
 def check_model(config: RunConfig, env) -> None:

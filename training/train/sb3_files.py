@@ -12,8 +12,10 @@ folder would run code on `mg eval policy` or `mg train --resume`. Here instead:
   calls SB3's `load` as it is, for folders one wrote oneself with other code.
 - `save_replay_buffer` / `load_replay_buffer` keep the off-policy replay buffer as
   `replay_buffer.npz`: each of the buffer's arrays up to its used size (a buffer of 200k
-  transitions holding 1,000 writes 1,000), its position and whether it wrapped. An old run's
-  `replay_buffer.pkl` is read only with `trust=True`.
+  transitions holding 1,000 writes 1,000), its position and whether it wrapped; for HER's
+  buffer also where each env's episode in progress started and, with its `copy_info_dict`, the
+  transitions' infos as JSON text (`her.*` entries). An old run's `replay_buffer.pkl` is read
+  only with `trust=True`.
 
 Errors (missing, truncated, foreign or mismatched files) are `UsageError`s naming the file.
 """
@@ -23,6 +25,7 @@ from __future__ import annotations
 import json
 import os
 import pickle
+import warnings
 import zipfile
 from collections.abc import Callable
 from pathlib import Path
@@ -102,10 +105,29 @@ def save_replay_buffer(model, out: Path) -> None:
     buffer = model.replay_buffer
     used = buffer.buffer_size if buffer.full else buffer.pos
     arrays = {name: value[:used] for name, value in _buffer_arrays(buffer).items()}
+    arrays.update(_her_state(buffer, used))
     temporary = out / (BUFFER + ".tmp")
     with temporary.open("wb") as handle:
         np.savez(handle, **arrays, pos=np.int64(buffer.pos), full=np.bool_(buffer.full))
     os.replace(temporary, out / BUFFER)
+
+
+def _her_state(buffer, used: int) -> dict[str, np.ndarray]:
+    """A HerReplayBuffer's own state beyond its arrays: where each env's episode in progress
+    started, and (with `copy_info_dict`) each transition's info as JSON text, its plain
+    scalars only (what an env's `compute_reward` reads; not SB3's terminal observation)."""
+    if not hasattr(buffer, "_current_ep_start"):
+        return {}
+    state = {"her.current_ep_start": np.asarray(buffer._current_ep_start, dtype=np.int64)}
+    if buffer.copy_info_dict:
+        rows = [[_plain_scalars(info) for info in row] for row in buffer.infos[:used]]
+        state["her.infos"] = np.array(json.dumps(rows))
+    return state
+
+
+def _plain_scalars(info: dict) -> dict:
+    return {key: value.item() if isinstance(value, np.generic) else value for key, value in info.items()
+            if isinstance(value, (bool, int, float, str, np.bool_, np.integer, np.floating))}  # fmt: skip
 
 
 def _buffer_arrays(buffer) -> dict[str, np.ndarray]:
@@ -115,7 +137,12 @@ def _buffer_arrays(buffer) -> dict[str, np.ndarray]:
     for name, value in vars(buffer).items():
         parts = value.items() if isinstance(value, dict) else [(None, value)]
         for key, array in parts:
-            if isinstance(array, np.ndarray) and array.ndim >= 1 and array.shape[0] == buffer.buffer_size:
+            if (
+                isinstance(array, np.ndarray)
+                and array.dtype != object  # HER's infos: `_her_state`
+                and array.ndim >= 1
+                and array.shape[0] == buffer.buffer_size
+            ):
                 arrays[name if key is None else f"{name}.{key}"] = array
     return arrays
 
@@ -134,7 +161,7 @@ def load_replay_buffer(model, out: Path, trust: bool = False) -> str:
     targets = _buffer_arrays(buffer)
     try:
         with np.load(path, allow_pickle=False) as saved:
-            names = set(saved.files) - set(_BUFFER_STATE)
+            names = {name for name in saved.files if not name.startswith("her.")} - set(_BUFFER_STATE)
             if names != set(targets) or not set(_BUFFER_STATE) <= set(saved.files):
                 raise ValueError(
                     f"it holds {sorted(saved.files)}, the buffer has {sorted(targets)} and {_BUFFER_STATE}"
@@ -149,7 +176,37 @@ def load_replay_buffer(model, out: Path, trust: bool = False) -> str:
                 if list(array.shape) != expected or array.dtype != target.dtype:
                     raise ValueError(f"{name} is {array.dtype}{list(array.shape)}, expected {target.dtype}{expected}")
                 target[:used] = array
+            her = _load_her_state(buffer, saved, used)
     except (ValueError, OSError, zipfile.BadZipFile, EOFError) as error:
         raise UsageError(f"--resume: {path} is not this run's replay buffer: {error}") from None
     buffer.pos, buffer.full = pos, full
-    return f"the replay buffer {path} ({used} transitions)"
+    if her:
+        _truncate_episodes_in_progress(buffer)
+    return f"the replay buffer {path} ({used} transitions{her})"
+
+
+def _load_her_state(buffer, saved, used: int) -> str:
+    """Put `_her_state` back into a HerReplayBuffer; says what it restored ("" for another buffer)."""
+    if not hasattr(buffer, "_current_ep_start"):
+        return ""
+    if "her.current_ep_start" not in saved.files or buffer.copy_info_dict != ("her.infos" in saved.files):
+        raise ValueError("it is not the replay buffer of a run with --her and these replay_buffer_kwargs")
+    starts = saved["her.current_ep_start"]
+    if starts.shape != buffer._current_ep_start.shape:
+        raise ValueError(f"episode starts for {starts.shape} envs, the run has {buffer._current_ep_start.shape}")
+    buffer._current_ep_start[:] = starts
+    if buffer.copy_info_dict:
+        rows = json.loads(str(saved["her.infos"]))
+        if len(rows) != used or any(len(row) != buffer.n_envs for row in rows):
+            raise ValueError(f"infos for {len(rows)} transitions, the buffer holds {used}")
+        for index, row in enumerate(rows):
+            buffer.infos[index] = row
+    return ", hindsight goals' episodes"
+
+
+def _truncate_episodes_in_progress(buffer) -> None:
+    """The envs start new episodes on resuming: the episodes in progress when the buffer was
+    written end there (SB3's `truncate_last_trajectory`, which bootstraps their last step)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # its warning says what this docstring does
+        buffer.truncate_last_trajectory()

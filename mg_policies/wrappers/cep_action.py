@@ -2,7 +2,11 @@
 
 The agent outputs psi, a normalised Box in [-1, 1]^4 with named slices: `target_offset`
 (3, scaled to +-`offset_range` metres around the scene's target) and `metric_scale` (1, a
-log-scale factor on the target leaf's metric, exp(psi * ln(max_metric_scale))). For each agent
+log-scale factor on the target leaf's metric, exp(psi * ln(max_metric_scale))). With
+`offset_fade` = r the offset shrinks as the flange nears the target, by min(1, d / r) with d the
+flange's distance to the target at the agent step's start: far away the agent steers CEP's
+target (a via point), near it CEP converges on the true target whatever the agent asks (without
+it, any offset the agent leaves near the target is an offset of where the arm ends). For each agent
 step the wrapper runs CEP for `inner_steps` env steps with those parameters
 (`mg_policies.common.macro_step`); the obstacle, joint-limit and joint-velocity energies stay as
 fixed priors, so whatever the agent asks, the arm only moves where CEP's hard energies allow.
@@ -33,6 +37,8 @@ class CEPAction(MacroStepWrapper):
         inner_steps: env steps (CEP control steps) per agent step.
         offset_range: metres of target offset for a unit action.
         max_metric_scale: the target metric is scaled within [1 / max, max].
+        offset_fade: metres; None (the offset as asked) or the distance to the target within
+            which the offset shrinks in proportion (module docstring).
         particles, steps, method: CEP's optimiser (see `OptimiserConfig`).
         seed: seed of CEP's sampler at the first reset; `reset(seed=s)` reseeds it with s, and
             a reset without a seed continues its stream (each episode draws new CEP noise).
@@ -44,6 +50,7 @@ class CEPAction(MacroStepWrapper):
         inner_steps: int = 10,
         offset_range: float = 0.1,
         max_metric_scale: float = 10.0,
+        offset_fade: float | None = None,
         particles: int = 50,
         steps: int = 1,
         method: str = "cem",
@@ -52,6 +59,7 @@ class CEPAction(MacroStepWrapper):
         spec = dict(
             offset_range=offset_range,
             max_metric_scale=max_metric_scale,
+            offset_fade=offset_fade,
             particles=particles,
             steps=steps,
             method=method,
@@ -65,6 +73,7 @@ class CEPAction(MacroStepWrapper):
             raise TypeError(f"CEPAction needs a Box action space of joint accelerations, got {env.action_space}")
         self.offset_range = positive_number("offset_range", offset_range)
         self.log_metric_range = math.log(finite_number("max_metric_scale", max_metric_scale, 1.0))
+        self.offset_fade = None if offset_fade is None else positive_number("offset_fade", offset_fade)
         self.optimiser = OptimiserConfig(particles=particles, steps=steps, method=method)
         self.seed = integer("seed", seed)
         self.controller: CEPReachController | None = None
@@ -82,6 +91,9 @@ class CEPAction(MacroStepWrapper):
     def condition(self, action: np.ndarray) -> None:
         """Set CEP's target and target metric from the agent's action (Eq. 4.33)."""
         offset = action[ACTION_SLICES["target_offset"]] * self.offset_range
+        if self.offset_fade is not None:
+            distance = float(np.linalg.norm(self._obs["achieved_goal"][:3] - self._target))
+            offset = offset * min(1.0, distance / self.offset_fade)
         scale = math.exp(float(action[ACTION_SLICES["metric_scale"]][0]) * self.log_metric_range)
         self.controller.target_position = self._target + offset
         self.controller.energies = dataclasses.replace(

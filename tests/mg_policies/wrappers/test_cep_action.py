@@ -53,6 +53,26 @@ def test_target_offset_moves_where_cep_goes():
     assert wrapped.controller.energies.target_metric == pytest.approx(10.0 * wrapped._base_energies.target_metric)
 
 
+def test_offset_fade_shrinks_the_offset_with_the_distance_to_the_target_and_is_off_by_default():
+    actions = [np.array([1.0, -1.0, 0.5, 0.0], dtype=np.float32)] * 30
+    targets = {}
+    for fade in (None, 0.7):  # the flange comes from 0.89 m to 0.53 m of the target
+        wrapped = CEPAction(gym.make("mg/CageReach-v0", scene="one_obstacle"), inner_steps=5, offset_fade=fade)
+        obs, _ = wrapped.reset(seed=0)
+        target = wrapped.env.unwrapped.scene.target_position
+        targets[fade] = []
+        for action in actions:
+            distance = np.linalg.norm(obs["achieved_goal"] - target)  # at the agent step's start
+            obs, *_ = wrapped.step(action)
+            targets[fade].append((distance, wrapped.controller.target_position - target))
+    for _, offset in targets[None]:
+        np.testing.assert_allclose(offset, [0.1, -0.1, 0.05], rtol=1e-6)
+    for distance, offset in targets[0.7]:
+        np.testing.assert_allclose(offset, np.array([0.1, -0.1, 0.05]) * min(1.0, distance / 0.7), rtol=1e-6)
+    distances = [distance for distance, _ in targets[0.7]]
+    assert max(distances) > 0.7 > min(distances)  # the offset as asked, then faded
+
+
 def test_gymnasium_checker_passes_on_the_wrapped_env():
     wrapped = CEPAction(gym.make("mg/CageReach-v0", scene="one_obstacle", disable_env_checker=True), inner_steps=2)
     with warnings.catch_warnings():

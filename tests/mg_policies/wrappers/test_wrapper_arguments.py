@@ -35,6 +35,7 @@ def field_checkpoint(path, chart, space="task") -> str:
         ("mg/PuckHit-v0", "cep", {"energies": {"table_margin": -1.0}}, "table_margin must be a finite number >= 0"),
         ("mg/CageReach-v0", "cep", {"offset_range": math.inf}, "offset_range must be a finite number > 0"),
         ("mg/CageReach-v0", "cep", {"max_metric_scale": 0.5}, "max_metric_scale must be a finite number >= 1"),
+        ("mg/CageReach-v0", "cep", {"offset_fade": 0.0}, "offset_fade must be a finite number > 0, got 0.0"),
         ("mg/CageReach-v0", "cep", {"seed": -1}, "seed must be an integer >= 0, got -1"),
         ("mg/PickClutter-v0", "grasp-cost", {"checkpoint": "/nowhere/dif.pt"}, "no such file"),
         ("mg/PickClutter-v0", "grasp-cost", {"particles": 2.0}, "particles must be an integer >= 1, got 2.0"),

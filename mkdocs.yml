@@ -102,6 +102,7 @@ nav:
       - SE(3) pouring (pour): results/pour.md
       - Real demonstrations (demos): results/demos.md
       - Puck hitting (puck-rl): results/puck-rl.md
+      - Agents learning through structured policies (rl): results/rl.md
       - Grasping mugs (grasp): results/grasp.md
       - Picking amidst clutter (pick): results/pick.md
       - CEP timing (bench cep): results/bench-cep.md

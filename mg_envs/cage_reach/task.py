@@ -16,5 +16,5 @@ TASK = Task(
         "cep": "mg_policies.wrappers.cep_action:CEPAction",
         "direct-osc": "mg_policies.wrappers.direct_osc:DirectOSC",
     },
-    experiments=("cage",),
+    experiments=("cage", "rl"),
 )

@@ -1,4 +1,4 @@
-"""`mg eval cage | puck-rl | policy`: the control and RL experiments' arguments and runs."""
+"""`mg eval cage | puck-rl | rl | policy`: the control and RL experiments' arguments and runs."""
 
 from __future__ import annotations
 
@@ -48,6 +48,24 @@ def cmd_eval_puck_rl(args: argparse.Namespace) -> None:
     plot_puck_rl(runs, out / "puck_rl.png")
     report("eval puck-rl", rows, meta, args.json)
     print(f"wrote {out}/puck_rl.png and one mg train run per row in {out}/ (mg eval policy reloads each)")
+
+
+def cmd_eval_rl(args: argparse.Namespace) -> None:
+    from training.arguments import parse_list
+    from training.experiments.rl import TASKS, plot_rl, rl_jobs, train_and_evaluate
+    from training.report import report, run_metadata
+    from training.runner import run_jobs, runner_kwargs
+
+    rows = parse_list(args.rows, TASKS[args.task].rows(), "rows")
+    out = results_folder(args.out, args.json, f"runs/rl_{args.task}")
+    jobs = rl_jobs(args.task, rows, args.seeds, args.timesteps, args.seed, out, args.eval_episodes, args.eval_seed)
+    meta = run_metadata(args.seed, task=args.task, seeds=args.seeds, timesteps=args.timesteps,
+                        eval_episodes=args.eval_episodes, eval_seed=args.eval_seed, out=str(out))  # fmt: skip
+    results = run_jobs(train_and_evaluate, jobs, desc=f"eval rl {args.task}", unit="row", **runner_kwargs(args))
+    out.mkdir(parents=True, exist_ok=True)
+    plot_rl(jobs, results, out / f"rl_{args.task}.png")
+    report(f"eval rl {args.task}", results, meta, args.json)
+    print(f"wrote {out}/rl_{args.task}.png and one mg train run per learned row and seed in {out}/")
 
 
 def cmd_eval_policy(args: argparse.Namespace) -> None:
@@ -101,6 +119,31 @@ def add_eval_puck_rl(subparsers) -> None:
     )
     add_job_arguments(puck)
     puck.set_defaults(run=cmd_eval_puck_rl)
+
+
+def add_eval_rl(subparsers) -> None:
+    """`mg eval rl`."""
+    from training.experiments.rl import EVAL_SEED, TASKS
+    from training.runner import add_job_arguments
+
+    rl = subparsers.add_parser(
+        "rl", help="agents trained through a structured policy against its untrained self, an expert, a direct agent"
+    )
+    rl.add_argument("--task", choices=tuple(TASKS), required=True, help="the table (docs/results/rl.md)")
+    rl.add_argument("--rows", default="all", help="the task's rows, comma-separated, or all (see docs/results/rl.md)")
+    rl.add_argument("--seeds", type=positive_int, default=3, help="training seeds per learned row (default 3)")
+    rl.add_argument("--timesteps", type=positive_int, default=40000, help="agent steps per run (default 40000)")
+    rl.add_argument(
+        "--eval-episodes", type=positive_int, default=50, help="deterministic held-out episodes per row (default 50)"
+    )
+    rl.add_argument(
+        "--eval-seed", type=seed_int, default=EVAL_SEED, help=f"seed of the first held-out start (default {EVAL_SEED})"
+    )
+    rl.add_argument(
+        "--out", type=output_folder, default=None, help="the runs and the figure (default: the JSON path without .json)"
+    )
+    add_job_arguments(rl)
+    rl.set_defaults(run=cmd_eval_rl)
 
 
 def add_eval_policy(subparsers) -> None:

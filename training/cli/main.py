@@ -39,6 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     eval_fields.add_eval_pour(experiments)
     eval_fields.add_eval_demos(experiments)
     eval_control.add_eval_puck_rl(experiments)
+    eval_control.add_eval_rl(experiments)
     eval_grasp.add_eval_grasp(experiments)
     eval_grasp.add_eval_pick(experiments)
     eval_control.add_eval_policy(experiments)

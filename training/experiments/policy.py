@@ -4,6 +4,7 @@ for K episodes in the env it was trained in: rows {"episode", "return", "discoun
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -49,9 +50,22 @@ def eval_policy(
     env = make_env(config)
     policy = trained_policy(config, out, env, trust=trust)
     gamma = float(config.hyperparameters.get("gamma", 0.99))
+    try:
+        rows = policy_episodes(env, lambda _: policy, [seed + i for i in range(episodes)], gamma, progress)
+    finally:
+        env.close()
+    return config, rows
+
+
+def policy_episodes(
+    env, policy_for: Callable[[int], Callable], seeds: list[int], gamma: float, progress: bool = True
+) -> list[dict[str, Any]]:
+    """One episode per seed of `policy_for(seed)` in `env`, from `env.reset(seed=seed)` to its
+    end (the module docstring's rows; `success` and `collision` as the last step's info says)."""
     rows = []
-    for episode in tqdm(range(episodes), desc="eval policy", unit="episode", disable=not progress):
-        observation, info = env.reset(seed=seed + episode)
+    for episode, seed in enumerate(tqdm(seeds, desc="eval policy", unit="episode", disable=not progress)):
+        observation, info = env.reset(seed=seed)
+        policy = policy_for(seed)
         total = discounted = 0.0
         for step in range(10**7):
             observation, reward, terminated, truncated, info = env.step(policy(observation))
@@ -69,5 +83,4 @@ def eval_policy(
                 "steps": step + 1,
             }
         )
-    env.close()
-    return config, rows
+    return rows

@@ -18,14 +18,13 @@ CEP's discounted return under each algorithm.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from training.train.agent import train_agent
+from training.train.agent import train_or_continue
 from training.train.epoch_log import read_progress
 from training.train.run_config import RunConfig
 
@@ -69,10 +68,7 @@ def train_and_evaluate(run: PuckRun) -> dict[str, Any]:
         seed=run.seed,
         epoch_steps=EPOCH_STEPS,
     )
-    state = folder / "state.json"
-    done = json.loads(state.read_text())["timesteps"] if state.is_file() else 0
-    if done < run.timesteps:
-        train_agent(config, folder, resume=done > 0, progress=False)
+    train_or_continue(config, folder)
     progress = read_progress(folder / "progress.csv")
     _, episodes = eval_policy(folder, run.eval_episodes, EVAL_SEED, progress=False)
     return {

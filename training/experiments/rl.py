@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from training.train.agent import train_agent
+from training.train.agent import train_or_continue
 from training.train.epoch_log import read_progress
 from training.train.run_config import RunConfig
 
@@ -154,10 +154,7 @@ def train_and_evaluate(job: RLJob) -> dict[str, Any]:
         return {**base, "wrapper": fixed.wrapper, "algo": None, "her": False, "seed": None, "timesteps": 0,
                 "wall_s": 0.0, **_outcomes(episodes), "safety_violations_in_training": None}  # fmt: skip
     folder, config = run_folder(job), run_config(job)
-    state = folder / "state.json"
-    done = json.loads(state.read_text())["timesteps"] if state.is_file() else 0
-    if done < job.timesteps:
-        train_agent(config, folder, resume=done > 0, progress=False)
+    train_or_continue(config, folder)
     progress = read_progress(folder / "progress.csv")
     _, episodes = eval_policy(folder, job.eval_episodes, job.eval_seed, progress=False)
     return {

@@ -25,6 +25,7 @@ Hyperparameters: `training.train.run_config`. The trainers: `training.train.sb3`
 from __future__ import annotations
 
 import importlib.util
+import json
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
@@ -129,3 +130,13 @@ def her_learning_starts(config: RunConfig, env) -> dict[str, Any]:
             f"({config.envs} envs x {longest} agent steps per episode, + 1), got {given}"
         )
     return {**config.hyperparameters, "learning_starts": first if given is None else given}
+
+
+def train_or_continue(config: RunConfig, out: str | Path) -> None:
+    """The run `config` in `out` brought to `config.timesteps`: trained when the folder holds
+    none, continued (`--resume`) when it did fewer, left as it is otherwise (the experiments'
+    runs, reused when an experiment runs again)."""
+    state = Path(out) / "state.json"
+    done = json.loads(state.read_text())["timesteps"] if state.is_file() else 0
+    if done < config.timesteps:
+        train_agent(config, out, resume=done > 0, progress=False)

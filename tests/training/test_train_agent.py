@@ -258,6 +258,9 @@ def test_sac_with_her_keeps_the_goals_resumes_its_episodes_and_reloads(tmp_path,
     main(["eval", "policy", str(out), "--episodes", "2", "--seed", "3", "--json", str(tmp_path / "eval.json")])
     rows = json.loads((tmp_path / "eval.json").read_text())["rows"]
     assert [row["steps"] for row in rows] == [40, 40]
+    (out / "replay_buffer.npz").unlink()  # a run killed before it wrote its buffer: resumed with an empty one
+    main([*command, "--timesteps", "330", "--resume"])  # learns again only once 90 more steps are in
+    assert json.loads((out / "state.json").read_text())["timesteps"] == 330
 
 
 @pytest.mark.parametrize(

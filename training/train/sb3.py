@@ -138,6 +138,11 @@ def _resumed_model(config: RunConfig, out: Path, vec_env, trust: bool):
             print(f"--resume: the replay buffer in {out} is older than the model; continuing with an empty one")
         else:
             print(f"--resume: continuing with {load_replay_buffer(model, out, trust=trust)}")
+        buffer = model.replay_buffer
+        if config.her and buffer.pos == 0 and not buffer.full:
+            # HER samples finished episodes only: with an empty buffer, learn again once the
+            # run's own learning_starts (one episode of every env at least) has been collected
+            model.learning_starts = model.num_timesteps + int(config.hyperparameters.get("learning_starts", 100))
     return model
 
 

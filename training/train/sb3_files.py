@@ -182,7 +182,7 @@ def load_replay_buffer(model, out: Path, trust: bool = False) -> str:
     buffer.pos, buffer.full = pos, full
     if her:
         _truncate_episodes_in_progress(buffer)
-    return f"the replay buffer {path} ({used} transitions{her})"
+    return f"the replay buffer {path} ({used * buffer.n_envs} transitions{her})"  # used: rows of n_envs
 
 
 def _load_her_state(buffer, saved, used: int) -> str:

@@ -99,6 +99,23 @@ def add_eval_cage(subparsers) -> None:
     cage.set_defaults(run=cmd_eval_cage)
 
 
+def add_training_budget_arguments(parser, seeds: int, timesteps: int, eval_episodes: int) -> None:
+    """The options of the experiments made of `mg train` runs: seeds, budget, evaluation, folder."""
+    parser.add_argument("--seeds", type=positive_int, default=seeds, help=f"training seeds per row (default {seeds})")
+    parser.add_argument(
+        "--timesteps", type=positive_int, default=timesteps, help=f"agent steps per run (default {timesteps})"
+    )
+    parser.add_argument(
+        "--eval-episodes",
+        type=positive_int,
+        default=eval_episodes,
+        help=f"deterministic episodes after training (default {eval_episodes})",
+    )
+    parser.add_argument(
+        "--out", type=output_folder, default=None, help="the runs and the figure (default: the JSON path without .json)"
+    )
+
+
 def add_eval_puck_rl(subparsers) -> None:
     """`mg eval puck-rl`."""
     from training.runner import add_job_arguments
@@ -109,14 +126,7 @@ def add_eval_puck_rl(subparsers) -> None:
     puck.add_argument("--policies", default="all", help="direct, residual, cep or all")
     puck.add_argument("--rewards", default="all", help="r1, r2, r3 or all")
     puck.add_argument("--algos", default="ppo,sac", help="ppo, sac, td3, ddpg, torchrl-ppo or all (default ppo,sac)")
-    puck.add_argument("--seeds", type=positive_int, default=2, help="training seeds per setting (default 2)")
-    puck.add_argument("--timesteps", type=positive_int, default=30000, help="agent steps per run (default 30000)")
-    puck.add_argument(
-        "--eval-episodes", type=positive_int, default=10, help="deterministic episodes after training (default 10)"
-    )
-    puck.add_argument(
-        "--out", type=output_folder, default=None, help="the runs and the figure (default: the JSON path without .json)"
-    )
+    add_training_budget_arguments(puck, seeds=2, timesteps=30000, eval_episodes=10)
     add_job_arguments(puck)
     puck.set_defaults(run=cmd_eval_puck_rl)
 
@@ -131,16 +141,9 @@ def add_eval_rl(subparsers) -> None:
     )
     rl.add_argument("--task", choices=tuple(TASKS), required=True, help="the table (docs/results/rl.md)")
     rl.add_argument("--rows", default="all", help="the task's rows, comma-separated, or all (see docs/results/rl.md)")
-    rl.add_argument("--seeds", type=positive_int, default=3, help="training seeds per learned row (default 3)")
-    rl.add_argument("--timesteps", type=positive_int, default=40000, help="agent steps per run (default 40000)")
-    rl.add_argument(
-        "--eval-episodes", type=positive_int, default=50, help="deterministic held-out episodes per row (default 50)"
-    )
+    add_training_budget_arguments(rl, seeds=3, timesteps=40000, eval_episodes=50)
     rl.add_argument(
         "--eval-seed", type=seed_int, default=EVAL_SEED, help=f"seed of the first held-out start (default {EVAL_SEED})"
-    )
-    rl.add_argument(
-        "--out", type=output_folder, default=None, help="the runs and the figure (default: the JSON path without .json)"
     )
     add_job_arguments(rl)
     rl.set_defaults(run=cmd_eval_rl)

@@ -68,19 +68,18 @@ def train_and_evaluate(run: PuckRun) -> dict[str, Any]:
         seed=run.seed,
         epoch_steps=EPOCH_STEPS,
     )
-    train_or_continue(config, folder)
-    progress = read_progress(folder / "progress.csv")
+    last = train_or_continue(config, folder)
     _, episodes = eval_policy(folder, run.eval_episodes, EVAL_SEED, progress=False)
     return {
         "policy": run.policy,
         "reward": run.reward,
         "algo": run.algo,
         "seed": run.seed,
-        "timesteps": int(progress[-1]["timesteps"]),
-        "collisions_total": int(progress[-1]["collisions_total"]),
+        "timesteps": int(last["timesteps"]),
+        "collisions_total": int(last["collisions_total"]),
         "final_success": float(np.mean([row["success"] for row in episodes])),
         "final_return": float(np.mean([row["return"] for row in episodes])),
-        "wall_s": float(progress[-1]["wall_s"]),
+        "wall_s": float(last["wall_s"]),
     }
 
 

@@ -13,7 +13,7 @@ envs', 0-99, and the wrappers' tuning used starts 10000-10019, docs/results/rl.m
 Success is the env's success at the episode's end (for the cage: the flange within 1 cm of the
 target when the time runs out, so reaching and staying there). Rows: `{"task", "row", "wrapper",
 "algo", "her", "seed", "timesteps", "wall_s", "success", "collisions_in_eval",
-"safety_violations_in_training", "eval_episodes"}`; a fixed row has no algo, seed, timesteps or
+"safety_violations_in_training", "eval_episodes", "eval_seed"}`; a fixed row has no algo, seed, timesteps or
 training. The figure (`rl_<task>.png`): per learned row, the training success rate, return and
 accumulated safety violations (episodes with a robot collision) against agent steps, mean over
 seeds with the min-max band, and each row's held-out success as bars.
@@ -154,8 +154,7 @@ def train_and_evaluate(job: RLJob) -> dict[str, Any]:
         return {**base, "wrapper": fixed.wrapper, "algo": None, "her": False, "seed": None, "timesteps": 0,
                 "wall_s": 0.0, **_outcomes(episodes), "safety_violations_in_training": None}  # fmt: skip
     folder, config = run_folder(job), run_config(job)
-    train_or_continue(config, folder)
-    progress = read_progress(folder / "progress.csv")
+    last = train_or_continue(config, folder)
     _, episodes = eval_policy(folder, job.eval_episodes, job.eval_seed, progress=False)
     return {
         **base,
@@ -163,10 +162,10 @@ def train_and_evaluate(job: RLJob) -> dict[str, Any]:
         "algo": config.algo,
         "her": config.her,
         "seed": job.seed,
-        "timesteps": int(progress[-1]["timesteps"]),
-        "wall_s": float(progress[-1]["wall_s"]),
+        "timesteps": int(last["timesteps"]),
+        "wall_s": float(last["wall_s"]),
         **_outcomes(episodes),
-        "safety_violations_in_training": int(progress[-1]["collisions_total"]),
+        "safety_violations_in_training": int(last["collisions_total"]),
     }
 
 
@@ -185,6 +184,7 @@ def fixed_row_episodes(spec: RLTask, row: FixedRow, episodes: int, eval_seed: in
     from training.runner import resolve_policy
     from training.train.run_config import make_env
 
+    # a run's configuration for make_env, which reads its env and wrapper (no algorithm)
     config = RunConfig(env_id=spec.env_id, algo="sac", wrapper=row.wrapper, env_kwargs=dict(spec.env_kwargs),
                        wrapper_kwargs=dict(row.wrapper_kwargs))  # fmt: skip
     env = make_env(config, flatten=False)  # the controllers read the Dict observation
@@ -196,12 +196,9 @@ def fixed_row_episodes(spec: RLTask, row: FixedRow, episodes: int, eval_seed: in
         env.close()
 
 
-def _curves(jobs: list[RLJob], row: str, key: str) -> tuple[np.ndarray, np.ndarray]:
-    """(agent steps, (epochs, seeds) values of `key`) of a learned row's runs, cut to the shortest."""
-    runs = [job for job in jobs if job.row == row and job.seed is not None]
-    series = [read_progress(run_folder(job) / "progress.csv") for job in runs]
-    if not series:
-        return np.zeros(0), np.zeros((0, 0))
+def _curves(series: list[list[dict[str, Any]]], key: str) -> tuple[np.ndarray, np.ndarray]:
+    """(agent steps, (epochs, seeds) values of `key`) of a learned row's runs' progress rows,
+    cut to the shortest run."""
     length = min(len(rows) for rows in series)
     steps = np.array([series[0][i]["timesteps"] for i in range(length)])
     return steps, np.array([[rows[i][key] for rows in series] for i in range(length)], dtype=float)
@@ -218,11 +215,11 @@ def plot_rl(jobs: list[RLJob], results: list[dict[str, Any]], path: Path) -> Non
     learned = list(dict.fromkeys(job.row for job in jobs if job.seed is not None))
     figure, axes = plt.subplots(1, 4, figsize=(17, 3.6))
     for row in learned:
+        series = [read_progress(run_folder(job) / "progress.csv") for job in jobs if job.row == row]
         for axis, key in zip(axes[:3], ("success_rate", "return_mean", "collisions_total")):
-            steps, values = _curves(jobs, row, key)
-            if len(steps):
-                line = axis.plot(steps, values.mean(1), label=row)[0]
-                axis.fill_between(steps, values.min(1), values.max(1), color=line.get_color(), alpha=0.2)
+            steps, values = _curves(series, key)
+            line = axis.plot(steps, values.mean(1), label=row)[0]
+            axis.fill_between(steps, values.min(1), values.max(1), color=line.get_color(), alpha=0.2)
     for axis, title in zip(axes[:3], ("training success (stochastic)", "training return", "safety violations (sum)")):
         axis.set_title(title)
         axis.set_xlabel("agent steps")

@@ -32,7 +32,7 @@ from typing import Any
 
 from mg_envs.errors import UsageError
 from training.train.checkpoints import Checkpoints
-from training.train.epoch_log import EpochLog
+from training.train.epoch_log import EpochLog, read_progress
 from training.train.hyperparameters import check_hyperparameters
 from training.train.run_config import (
     ALGOS,
@@ -132,11 +132,12 @@ def her_learning_starts(config: RunConfig, env) -> dict[str, Any]:
     return {**config.hyperparameters, "learning_starts": first if given is None else given}
 
 
-def train_or_continue(config: RunConfig, out: str | Path) -> None:
+def train_or_continue(config: RunConfig, out: str | Path) -> dict[str, Any]:
     """The run `config` in `out` brought to `config.timesteps`: trained when the folder holds
     none, continued (`--resume`) when it did fewer, left as it is otherwise (the experiments'
-    runs, reused when an experiment runs again)."""
+    runs, reused when an experiment runs again). Returns its last epoch's progress row."""
     state = Path(out) / "state.json"
     done = json.loads(state.read_text())["timesteps"] if state.is_file() else 0
     if done < config.timesteps:
         train_agent(config, out, resume=done > 0, progress=False)
+    return read_progress(Path(out) / "progress.csv")[-1]

@@ -8,6 +8,10 @@ Geometry, in metres in the world (= arm base) frame; the arm moves in the plane 
 - the hole: in the wall's front face, centred on y = 0.25, 3.6 cm wide (3 mm clearance on each
   side of the peg) and 6 cm deep, its axis along +x; the wall's boxes are `wall_*` geoms.
 
+The wall's boxes and the insertion site belong to the static body `wall`, at the world's origin
+as built: `wall_transform` gives the pose of a wall moved and turned about the centre of the
+hole's mouth, `place_wall` puts a compiled scene's wall there (the env's varied layouts).
+
 The task's end effector is the arm's `tip` site (the peg's root), its SE(2) pose the 3x3 matrix
 [[cos θ, -sin θ, x], [sin θ, cos θ, y], [0, 0, 1]] of the tip's position and heading θ (the
 direction of link 5 and the peg). The insertion pose puts the peg's end `INSERTION_GAP` short of
@@ -83,8 +87,32 @@ def insertion_pose() -> np.ndarray:
     return se2_matrix(bottom_x - INSERTION_GAP - PEG_LENGTH, HOLE_CENTER_Y, 0.0)
 
 
+def hole_mouth() -> np.ndarray:
+    """The centre of the hole's mouth in the plane, (x, y): the point the wall turns about."""
+    return np.array([WALL_FRONT_X, HOLE_CENTER_Y])
+
+
+def wall_transform(shift: np.ndarray, turn: float) -> np.ndarray:
+    """The SE(2) matrix that moves the built wall by `shift` (m, x and y) and turns it by `turn`
+    (rad) about the centre of the hole's mouth: a point p of the wall goes to R(turn)(p - c) + c
+    + shift. The moved wall's insertion pose is this matrix times `insertion_pose()`."""
+    mouth = hole_mouth()
+    transform = se2_matrix(0.0, 0.0, turn)
+    transform[:2, 2] = mouth + np.asarray(shift, dtype=float) - transform[:2, :2] @ mouth
+    return transform
+
+
+def place_wall(model: mujoco.MjModel, transform: np.ndarray) -> None:
+    """Put the compiled scene's `wall` body at an SE(2) `transform` (`wall_transform`); the
+    data see it at their next `mj_kinematics` (a static body's pose is read from the model)."""
+    body = model.body("wall")
+    body.pos[:2] = transform[:2, 2]
+    heading = math.atan2(transform[1, 0], transform[0, 0])
+    body.quat[:] = (math.cos(heading / 2), 0.0, 0.0, math.sin(heading / 2))
+
+
 def _add_box(spec: mujoco.MjSpec, name: str, x: tuple[float, float], y: tuple[float, float], rgba=WALL_RGBA) -> None:
-    spec.worldbody.add_geom(
+    spec.body("wall").add_geom(
         name=name,
         type=mujoco.mjtGeom.mjGEOM_BOX,
         size=[(x[1] - x[0]) / 2, (y[1] - y[0]) / 2, WALL_HEIGHT / 2],
@@ -107,12 +135,13 @@ def peg_scene(robot: Robot) -> mujoco.MjSpec:
         fromto=[tip_x + PEG_HALF_WIDTH, 0, 0, tip_x + PEG_LENGTH - PEG_HALF_WIDTH, 0, 0],
         rgba=list(PEG_RGBA),
     )
+    spec.worldbody.add_body(name="wall")  # static, at the origin: its geoms where the module docstring says
     back = WALL_FRONT_X + WALL_THICKNESS
     hole_low, hole_high = HOLE_CENTER_Y - hole_half_width(), HOLE_CENTER_Y + hole_half_width()
     _add_box(spec, "wall_below_hole", (WALL_FRONT_X, back), (WALL_Y_RANGE[0], hole_low))
     _add_box(spec, "wall_above_hole", (WALL_FRONT_X, back), (hole_high, WALL_Y_RANGE[1]))
     _add_box(spec, "wall_hole_bottom", (WALL_FRONT_X + HOLE_DEPTH, back), (hole_low, hole_high), HOLE_BOTTOM_RGBA)
-    spec.worldbody.add_site(
+    spec.body("wall").add_site(
         name="insertion",
         pos=[insertion_pose()[0, 2] + PEG_LENGTH, HOLE_CENTER_Y, PLANE_Z],
         size=[0.006, 0, 0],

@@ -9,14 +9,17 @@ On an arm task whose field lives on the end effector's pose (`mg/SE2Peg-v0`, `mg
 the thesis's LogMap origin, Sec. 3.4.3) the action is a tangent vector at the goal pose, Box [-1, 1]^d with
 d the group's dimension (3 for SE(2), 6 for SE(3)): translation parts times `max_offset`
 (metres), rotation parts times `max_angle` (rad), u, and the offset goal is g' = g·Exp(u), the
-offset expressed in the goal's frame (`mg_envs.lie.se2` / `se3`); the field runs through
+offset expressed in the goal's frame (`mg_envs.lie.se2` / `se3`). The goal g is the field's,
+the env's `nominal_goal_pose` where it has one (the peg's demonstrations' goal, which a moved
+wall leaves: the agent then finds the hole), else its `goal_pose`. The field runs through
 `ArmFieldPolicy` and the operational-space controller. This needs the field's checkpoint
 (`mg eval peg` writes them).
 
 For each agent step the wrapper recentres the field at g' and runs it for `inner_steps` env
 steps (`mg_policies.common.macro_step`). The field stays stable whatever the agent asks: it
 converges to g', which is within the offset bounds of g. The action 0 gives g' = g exactly, so
-it reproduces the plain field policy. Rewards stay the env's (towards its true goal g).
+it reproduces the plain field policy (on a moved peg wall the plain policy follows the env's
+goal, the zero action the demonstrations'). Rewards stay the env's (towards its own goal).
 """
 
 from __future__ import annotations
@@ -118,7 +121,10 @@ class IFlowGoal(MacroStepWrapper):
         return offset / np.linalg.norm(offset)
 
     def condition(self, action: np.ndarray) -> None:
-        goal = self.env.unwrapped.goal_pose if self.on_arm else self._obs["desired_goal"]
+        goal = self._obs["desired_goal"]
+        if self.on_arm:
+            inner = self.env.unwrapped
+            goal = getattr(inner, "nominal_goal_pose", inner.goal_pose)
         self.offset_goal = self.goal_for(action, goal)
 
     def inner_action(self, obs) -> np.ndarray:

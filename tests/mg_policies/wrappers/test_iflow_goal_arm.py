@@ -93,6 +93,23 @@ def test_an_offset_action_moves_the_goal_pose_in_the_goal_frame(checkpoint):
     assert not info["success"] and not info["collision"]
 
 
+def test_on_a_moved_wall_the_offset_starts_at_the_demonstrations_goal(checkpoint):
+    """The zero action keeps the field's own goal (the unmoved wall's); the action of the
+    offset Log(g_nominal⁻¹ g) sends the field to the moved hole's insertion pose g."""
+    env = IFlowGoal(
+        gym.make(ENV_ID, wall_shift=0.03, wall_turn=0.08), checkpoint=checkpoint, inner_steps=1, max_offset=0.05,
+        max_angle=0.1,
+    )  # fmt: skip
+    env.reset(seed=4)
+    inner = env.unwrapped
+    assert not np.allclose(inner.goal_pose, inner.nominal_goal_pose, atol=1e-3)
+    *_, info = env.step(np.zeros(3, dtype=np.float32))
+    np.testing.assert_array_equal(info["offset_goal"], inner.nominal_goal_pose)
+    offset = se2.log(torch.from_numpy(np.linalg.inv(inner.nominal_goal_pose) @ inner.goal_pose)).numpy()
+    *_, info = env.step((offset / env.scale).astype(np.float32))
+    np.testing.assert_allclose(info["offset_goal"], inner.goal_pose, atol=1e-6)  # float32 actions
+
+
 def test_an_arm_env_needs_a_task_space_checkpoint(tmp_path):
     with pytest.raises(ValueError, match="needs a checkpoint"):
         IFlowGoal(gym.make(ENV_ID))

@@ -25,10 +25,11 @@ same, only slower (far from its data a field can ask for metres per second); in 
 space the bounds apply to the position's speed and to the angles' rates.
 
 `actions(envs)` serves many envs with one batched field query (evaluations step their
-episodes in lockstep). A bounded stable field on SE(3) is queried through its compiled snapshot
-`FastSE3Field` instead, one pose at a time (equal to the float64 torch field to ~1e-12, and
-~40x faster than torch at the control loop's one pose); the snapshot is taken when the policy
-is made.
+episodes in lockstep). A bounded stable field on SE(3) or SE(2) is queried through its compiled
+snapshot `FastSE3Field` / `FastSE2Field` instead, one pose at a time in float64 (equal to the
+float64 torch field to ~1e-12, and ~40x faster than torch at the control loop's one pose; a
+float32 field's velocities differ from its float32 torch evaluation by float32 rounding); the
+snapshot is taken when the policy is made.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ import torch
 from mg_envs.core.osc import OperationalSpaceController
 from mg_envs.lie.euler import matrix_to_rpy, rpy_to_matrix
 from mg_policies.iflow.charts import EuclideanChart, SE2Chart, SE3Chart
-from mg_policies.iflow.fast_field import FastSE3Field
+from mg_policies.iflow.fast_field import FastSE2Field, FastSE3Field
 from mg_policies.iflow.field import StableVectorField
 from mg_policies.iflow.flows import BoundedFlow
 
@@ -169,14 +170,13 @@ def _within_speed_limits(twists: np.ndarray, linear: float, angular: float) -> n
     return twists / np.maximum(1.0, np.maximum(speeds, rates))[..., None]
 
 
-def _fast_field(field: torch.nn.Module) -> FastSE3Field | None:
-    """The compiled snapshot of a bounded stable field on SE(3), None for other fields."""
-    if (
-        isinstance(field, StableVectorField)
-        and isinstance(field.chart, SE3Chart)
-        and isinstance(field.flow, BoundedFlow)
-    ):
-        return FastSE3Field(field)
+def _fast_field(field: torch.nn.Module) -> FastSE2Field | FastSE3Field | None:
+    """The compiled snapshot of a bounded stable field on SE(2) or SE(3), None for other fields."""
+    if isinstance(field, StableVectorField) and isinstance(field.flow, BoundedFlow):
+        if isinstance(field.chart, SE3Chart):
+            return FastSE3Field(field)
+        if isinstance(field.chart, SE2Chart):
+            return FastSE2Field(field)
     return None
 
 

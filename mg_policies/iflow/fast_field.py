@@ -1,4 +1,4 @@
-"""`FastSE3Field`: one SE(3) velocity query of a fitted stable field in float64, compiled.
+"""`FastSE3Field`, `FastSE2Field`: one velocity query of a fitted stable field in float64, compiled.
 
 A control loop asks the field for one pose at a time, where torch spends its time dispatching
 small operations (`mg bench iflow` times both). `FastSE3Field(field)` takes a snapshot of a `StableVectorField` on an
@@ -12,6 +12,8 @@ keeps the numpy path written here, the reference the compiled one is tested agai
 velocities equal `field.double().velocity` to ~1e-12
 (`tests/mg_policies/iflow/test_iflow_fast_field.py`, at 1000 random poses). A snapshot does
 not follow later changes of the field's weights: take a new one after training.
+`FastSE2Field` is the same snapshot on SE(2) (the peg's fields), compiled only
+(`compiled_field.velocity_se2`), tested against the torch field.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import torch
 
 from mg_envs.lie.numpy_fast import se3_log, se3_right_jacobian
 from mg_policies.iflow import compiled_field
-from mg_policies.iflow.charts import SE3Chart
+from mg_policies.iflow.charts import SE2Chart, SE3Chart
 from mg_policies.iflow.field import StableVectorField
 from mg_policies.iflow.flows import BoundedFlow
 
@@ -44,18 +46,22 @@ def _mlp(params: list[tuple[np.ndarray, np.ndarray]], x: np.ndarray) -> np.ndarr
     return x
 
 
-class FastSE3Field:
-    """`velocity(x, goal)` of a stable SE(3) field for one pose, compiled or (`reference`) in
-    numpy (module docstring)."""
+class _FieldSnapshot:
+    """The bounded stable field's weights with its constants folded, in float64: what the
+    compiled queries evaluate (module docstring)."""
 
-    def __init__(self, field: StableVectorField, reference: bool = False):
-        if not (isinstance(field, StableVectorField) and isinstance(field.chart, SE3Chart)):
-            raise TypeError(f"FastSE3Field needs a StableVectorField on an SE3Chart, got {type(field).__name__}")
+    chart_type: type = SE3Chart
+
+    def __init__(self, field: StableVectorField):
+        name, chart = type(self).__name__, self.chart_type.__name__
+        if not (isinstance(field, StableVectorField) and isinstance(field.chart, self.chart_type)):
+            raise TypeError(f"{name} needs a StableVectorField on an {chart}, got {type(field).__name__}")
         flow = field.flow
         if not isinstance(flow, BoundedFlow):
-            raise TypeError(f"FastSE3Field evaluates a BoundedFlow, got {type(flow).__name__}")
+            raise TypeError(f"{name} evaluates a BoundedFlow, got {type(flow).__name__}")
+        dim = field.chart.dim
         with torch.no_grad():
-            params, psi0 = flow._prepare(torch.zeros(6, dtype=next(field.parameters()).dtype))
+            params, psi0 = flow._prepare(torch.zeros(dim, dtype=next(field.parameters()).dtype))
             params, psi0 = _numpy(params), [p.double().numpy().copy() for p in psi0]
             self.gain = float(field.log_gain.exp())
             self.speed = None if field.speed is None else _numpy(field.speed.effective())
@@ -67,11 +73,10 @@ class FastSE3Field:
         scale = float(flow.scale)
         (W_first, b_first), *self.hidden, (W_last, b_last) = params
         times = [step / self.steps for step in range(self.steps)]
-        self.first_weight = W_first[:, :6].copy()
-        self.first_bias = [b_first + (W_first[:, 6] * t if flow.time_dependent else 0.0) for t in times]
+        self.first_weight = W_first[:, :dim].copy()
+        self.first_bias = [b_first + (W_first[:, dim] * t if flow.time_dependent else 0.0) for t in times]
         self.last_weight = scale * W_last
         self.last_bias = [scale * b_last - origin for origin in psi0]
-        self.reference = reference
         self._compiled_arguments = (
             self.first_weight, np.stack(self.first_bias), compiled_field.typed_layers([W for W, _ in self.hidden], 2),
             compiled_field.typed_layers([b for _, b in self.hidden], 1), np.ascontiguousarray(self.last_weight),
@@ -79,6 +84,27 @@ class FastSE3Field:
             compiled_field.typed_layers([W for W, _ in self.speed or []], 2),
             compiled_field.typed_layers([b for _, b in self.speed or []], 1),
         )  # fmt: skip
+
+
+class FastSE2Field(_FieldSnapshot):
+    """`velocity(x, goal)` of a stable SE(2) field for one pose, compiled
+    (`compiled_field.velocity_se2`): (ṫx, ṫy, θ̇) in world axes at the 3x3 pose x for the 3x3
+    goal, equal to `field.double().velocity` to ~1e-12."""
+
+    chart_type = SE2Chart
+
+    def velocity(self, x: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        x, goal = np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(goal, dtype=float)
+        return compiled_field.velocity_se2(x, goal, *self._compiled_arguments)
+
+
+class FastSE3Field(_FieldSnapshot):
+    """`velocity(x, goal)` of a stable SE(3) field for one pose, compiled or (`reference`) in
+    numpy (module docstring)."""
+
+    def __init__(self, field: StableVectorField, reference: bool = False):
+        super().__init__(field)
+        self.reference = reference
 
     def _alpha(self, x_hat: np.ndarray) -> tuple[float, np.ndarray]:
         """α = α_pos·α_ori and its gradient (`_RigidChart.alpha_and_grad`), in float arithmetic

@@ -68,6 +68,21 @@ def test_batched_actions_equal_single_ones_and_stay_normalised(env):
     assert np.abs(batch).max() == pytest.approx(1.0)  # a gain of 50 saturates: scaled as a whole
 
 
+def test_a_bounded_se2_field_is_queried_through_its_compiled_snapshot(env):
+    from mg_policies.iflow import BoundedFlow
+    from mg_policies.iflow.fast_field import FastSE2Field
+
+    chart = SE2Chart(half_extents=(1.5, 1.5))
+    field = StableVectorField(chart, BoundedFlow(chart, steps=5, seed=1)).double().eval()
+    policy = ArmFieldPolicy(field, env)
+    assert isinstance(policy.fast, FastSE2Field)
+    inner = env.unwrapped
+    with torch.no_grad():
+        twist = field.velocity(torch.from_numpy(inner.tip_pose()), torch.from_numpy(inner.goal_pose)).numpy()
+    expected = policy._normalised(policy.osc.joint_velocity(inner.q, twist))
+    np.testing.assert_allclose(policy(None), expected, rtol=0, atol=1e-9)
+
+
 def test_factory_reads_the_space_from_the_checkpoint_and_needs_one(env, tmp_path):
     path = tmp_path / "field.pt"
     save_checkpoint(path, latent_field(SE2Chart(half_extents=(2.5, 2.5))), {"space": "task"})

@@ -1,4 +1,4 @@
-"""FastSE3Field: the numpy query of a stable SE(3) field equals the torch field's velocity."""
+"""FastSE3Field, FastSE2Field: the compiled queries of a stable field equal the torch field's velocity."""
 
 import math
 
@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 import torch
 
-from mg_envs.lie import se3
+from mg_envs.lie import se2, se3
 from mg_envs.lie.numpy_fast import se3_log, se3_right_jacobian, so3_log
 from mg_policies.iflow import BoundedFlow, CouplingFlow, SE2Chart, SE3Chart, StableVectorField
-from mg_policies.iflow.fast_field import FastSE3Field
+from mg_policies.iflow.fast_field import FastSE2Field, FastSE3Field
 
 
 def fitted_like(
@@ -27,23 +27,31 @@ def fitted_like(
 
 
 @pytest.mark.parametrize(
-    ("chart", "steps", "time_dependent"),
+    ("chart", "steps", "time_dependent", "speed_hidden"),
     [
-        (SE3Chart(radius=1.0), 20, True),
-        (SE3Chart(half_extents=(0.4, 0.5, 0.6)), 10, False),
-        (SE3Chart(half_extents=(1.5, 1.5, 1.5)), 10, True),  # the field of `mg eval pour`
+        (SE3Chart(radius=1.0), 20, True, 64),
+        (SE3Chart(half_extents=(0.4, 0.5, 0.6)), 10, False, 64),
+        (SE3Chart(half_extents=(1.5, 1.5, 1.5)), 10, True, 64),  # the field of `mg eval pour`
+        (SE2Chart(half_extents=(1.5, 1.5)), 20, True, 64),  # the field of `mg eval peg`
+        (SE2Chart(radius=0.8), 10, False, 0),
     ],
 )
-def test_velocities_equal_the_torch_fields_at_1000_random_poses(chart, steps, time_dependent):
-    field = fitted_like(chart, steps, time_dependent)
+def test_velocities_equal_the_torch_fields_at_1000_random_poses(chart, steps, time_dependent, speed_hidden):
+    field = fitted_like(chart, steps, time_dependent, speed_hidden=speed_hidden)
+    group, fast = (se3, FastSE3Field(field)) if isinstance(chart, SE3Chart) else (se2, FastSE2Field(field))
     generator = torch.Generator().manual_seed(0)
-    poses, goal = se3.random((1000,), generator, scale=0.5), se3.random((), generator, scale=0.5)
+    poses, goal = group.random((1000,), generator, scale=0.5), group.random((), generator, scale=0.5)
     with torch.no_grad():
         expected = field.velocity(poses, goal.expand_as(poses)).numpy()
-    fast = FastSE3Field(field)
     found = np.stack([fast.velocity(pose, goal.numpy()) for pose in poses.numpy()])
     np.testing.assert_allclose(found, expected, rtol=0, atol=1e-9)
     assert np.abs(expected).max() > 0.1  # not a trivially small field
+
+
+def test_the_se2_query_is_zero_on_the_excluded_set():
+    fast = FastSE2Field(fitted_like(SE2Chart(radius=1.0), 5, False))
+    half_turn = se2.exp(torch.tensor([0.1, 0.0, math.pi], dtype=torch.float64)).numpy()
+    np.testing.assert_array_equal(fast.velocity(half_turn, np.eye(3)), np.zeros(3))
 
 
 @pytest.mark.parametrize(
@@ -100,3 +108,5 @@ def test_other_fields_are_refused():
         FastSE3Field(StableVectorField(SE2Chart(radius=1.0), BoundedFlow(SE2Chart(radius=1.0))))
     with pytest.raises(TypeError, match="evaluates a BoundedFlow"):
         FastSE3Field(StableVectorField(SE3Chart(radius=1.0), CouplingFlow(6)))
+    with pytest.raises(TypeError, match="FastSE2Field needs a StableVectorField on an SE2Chart"):
+        FastSE2Field(StableVectorField(SE3Chart(radius=1.0), BoundedFlow(SE3Chart(radius=1.0))))

@@ -9,5 +9,5 @@ TASK = Task(
     summary="5-DoF planar arm puts a peg into a hole in a wall",
     policies={"field": "mg_policies.iflow.arm_policy:arm_field_policy"},
     wrappers={"iflow-goal": "mg_policies.wrappers.iflow_goal:IFlowGoal"},
-    experiments=("peg",),
+    experiments=("peg", "rl"),
 )

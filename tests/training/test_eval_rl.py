@@ -3,9 +3,23 @@ hundred steps (the pipeline, not the success figure), and its usage errors."""
 
 import json
 
+import numpy as np
 import pytest
 
 from training.cli import main
+from training.experiments import rl
+
+
+def latent_peg_field(path):
+    """A stable SE(2) field with Φ = identity, as the peg experiment's prepared field."""
+    from mg_policies.iflow import CouplingFlow, SE2Chart, StableVectorField, save_checkpoint
+
+    flow = CouplingFlow(3)
+    for parameter in flow.parameters():
+        parameter.data.zero_()
+    field = StableVectorField(SE2Chart(half_extents=(1.5, 1.5)), flow, gain=3.0, learn_gain=False, speed_hidden=0)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    save_checkpoint(path, field.double(), {"space": "task"})
 
 
 @pytest.mark.slow  # end to end, about a minute: .ci/run's second pass
@@ -27,6 +41,41 @@ def test_eval_rl_cage_trains_evaluates_and_reuses_its_runs(tmp_path, capsys):
     progress_before = (out / "cep-sac-her-s0" / "progress.csv").read_text()
     main([*command, "--timesteps", "300"])  # the run is there: reused, not retrained
     assert (out / "cep-sac-her-s0" / "progress.csv").read_text() == progress_before
+
+
+@pytest.mark.slow  # end to end, about a minute: .ci/run's second pass
+def test_eval_rl_peg_moves_the_wall_and_runs_its_rows_through_the_prepared_field(tmp_path):
+    out, document = tmp_path / "rl", tmp_path / "rl.json"
+    latent_peg_field(out / "peg_field.pt")  # prepared already: reused, not fitted
+    main(["eval", "rl", "--task", "peg", "--rows", "iflow-untrained,field-at-hole,iflow-sac", "--seeds", "1",
+          "--eval-episodes", "1", "--timesteps", "200", "--out", str(out), "--json", str(document)])  # fmt: skip
+    rows = {row["row"]: row for row in json.loads(document.read_text())["rows"]}
+    assert set(rows) == {"iflow-untrained", "field-at-hole", "iflow-sac"}
+    assert rows["iflow-sac"]["timesteps"] == 200 and rows["iflow-sac"]["wrapper"] == "iflow-goal"
+    run = json.loads((out / "iflow-sac-s0" / "run.json").read_text())
+    assert run["env_kwargs"] == rl.PEG_LAYOUT
+    assert run["wrapper_kwargs"]["checkpoint"] == str(out / "peg_field.pt")
+
+
+def test_the_peg_field_is_fitted_once_into_the_folder(tmp_path, monkeypatch):
+    from mg_envs.se2_peg.scene import insertion_pose
+    from mg_policies.iflow import load_checkpoint
+
+    monkeypatch.setenv("MG_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setattr(rl, "PEG_FIELD_DEMOS", 2)
+    monkeypatch.setattr(rl, "PEG_FIELD_ITERATIONS", 5)
+    rl.prepare_task("peg", tmp_path / "rl")
+    path = tmp_path / "rl" / "peg_field.pt"
+    field, config = load_checkpoint(path)
+    assert (config["model"], config["demos"], config["space"]) == ("se2-bounded", 2, "task")
+    np.testing.assert_array_equal(config["goal"], insertion_pose())  # the unmoved wall's, the demonstrations' goal
+    stamp = path.stat().st_mtime_ns
+    rl.prepare_task("peg", tmp_path / "rl")  # there: kept
+    assert path.stat().st_mtime_ns == stamp
+    assert rl.in_folder({"checkpoint": rl.PEG_FIELD, "inner_steps": 10}, "runs/x") == {
+        "checkpoint": "runs/x/peg_field.pt",
+        "inner_steps": 10,
+    }
 
 
 @pytest.mark.parametrize(

@@ -52,7 +52,7 @@ def cmd_eval_puck_rl(args: argparse.Namespace) -> None:
 
 def cmd_eval_rl(args: argparse.Namespace) -> None:
     from training.arguments import parse_list
-    from training.experiments.rl import TASKS, plot_rl, rl_jobs, train_and_evaluate
+    from training.experiments.rl import TASKS, plot_rl, prepare_task, rl_jobs, train_and_evaluate
     from training.report import report, run_metadata
     from training.runner import run_jobs, runner_kwargs
 
@@ -61,6 +61,7 @@ def cmd_eval_rl(args: argparse.Namespace) -> None:
     jobs = rl_jobs(args.task, rows, args.seeds, args.timesteps, args.seed, out, args.eval_episodes, args.eval_seed)
     meta = run_metadata(args.seed, task=args.task, seeds=args.seeds, timesteps=args.timesteps,
                         eval_episodes=args.eval_episodes, eval_seed=args.eval_seed, out=str(out))  # fmt: skip
+    prepare_task(args.task, out)
     results = run_jobs(train_and_evaluate, jobs, desc=f"eval rl {args.task}", unit="row", **runner_kwargs(args))
     out.mkdir(parents=True, exist_ok=True)
     plot_rl(jobs, results, out / f"rl_{args.task}.png")

@@ -27,11 +27,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from mg_envs.se2_peg.demos import peg_demonstrations
+from mg_envs.se2_peg.demos import PegDemonstrations, peg_demonstrations
 from mg_envs.se2_peg.scene import planar_robot_and_goal
 from mg_policies.iflow import EuclideanChart, MLPVectorField, SE2Chart, StableVectorField, fit, save_checkpoint
 from mg_policies.iflow.arm_policy import ArmFieldPolicy
 from mg_policies.iflow.models import build_field
+from mg_policies.iflow.training import TrainingLog
 
 MODELS = ("se2-bounded", "se2-coupling", "se2-mlp", "config-space")
 FRACTIONS = (0.01, 0.05, 0.1, 0.25, 0.5, 1.0)
@@ -95,27 +96,39 @@ def run_episodes_in_lockstep(policy: ArmFieldPolicy, seeds: list[int]) -> list[d
     return outcomes  # type: ignore[return-value]
 
 
+def fit_peg_field(
+    model: str, demos: PegDemonstrations, iterations: int, seed: int, checkpoint: Path | None = None
+) -> tuple[StableVectorField | MLPVectorField, TrainingLog]:
+    """`model` fitted to `demos` (the tip's poses, or the joints for `config-space`), in eval
+    mode, and saved to `checkpoint` when given (its config: model, demos, seed, goal, space)."""
+    field = build_peg_field(model, seed)
+    joint_space = model == "config-space"
+    trajectories = demos.configurations if joint_space else demos.poses
+    goal = demos.goal_configuration if joint_space else demos.goal_pose
+    log = fit(field, list(trajectories), goal, dt=demos.dt, iterations=iterations, seed=seed, progress=False)
+    field.eval()
+    if checkpoint is not None:
+        config = {
+            "model": model,
+            "demos": len(demos),
+            "seed": seed,
+            "goal": np.asarray(goal).tolist(),
+            "space": "joint" if joint_space else "task",
+        }
+        save_checkpoint(checkpoint, field, config)
+    return field, log
+
+
 def run_peg_job(job: PegJob) -> dict[str, Any]:
     """Fit `job.model` to its share of the demonstrations and evaluate it: the result row."""
     demos = peg_demonstrations(job.demos, seed=job.demo_seed, progress=False).subset(
         demo_count(job.fraction, job.demos)
     )
-    field = build_peg_field(job.model, job.seed)
     joint_space = job.model == "config-space"
-    trajectories = demos.configurations if joint_space else demos.poses
-    goal = demos.goal_configuration if joint_space else demos.goal_pose
-    log = fit(field, list(trajectories), goal, dt=demos.dt, iterations=job.iterations, seed=job.seed, progress=False)
-    field.eval()
+    checkpoint = None
     if job.checkpoint_dir is not None:
-        path = Path(job.checkpoint_dir) / f"{job.model}_{job.fraction:g}.pt"
-        config = {
-            "model": job.model,
-            "data_fraction": job.fraction,
-            "seed": job.seed,
-            "goal": np.asarray(goal).tolist(),
-            "space": "joint" if joint_space else "task",
-        }
-        save_checkpoint(path, field, config)
+        checkpoint = Path(job.checkpoint_dir) / f"{job.model}_{job.fraction:g}.pt"
+    field, log = fit_peg_field(job.model, demos, job.iterations, job.seed, checkpoint)
     policy = ArmFieldPolicy(field, gym.make(ENV_ID), space="joint" if joint_space else "task")
     outcomes = run_episodes_in_lockstep(policy, list(range(job.seed, job.seed + job.episodes)))
     return {

@@ -1,11 +1,13 @@
-"""`mg eval rl --task cage`: agents that learn through a structured policy, against the untrained
-structured policy, a non-learned expert and a direct agent, on starts never trained on.
+"""`mg eval rl --task cage | peg`: agents that learn through a structured policy, against the
+untrained structured policy, a non-learned expert and a direct agent, on starts never trained on.
 
 A task (`TASKS`) is an env and its rows. A *learned* row is one `mg train` run per training
 seed (`training.train.agent`, in `OUT/<row>-s<seed>`, reused when it is there and continued
 when it did fewer timesteps than asked), every learned row with the same budget in agent steps;
 a *fixed* row is a policy that needs no training: the structured policy's zero action through
-the same wrapper (the untrained structured policy) or one of the task's controllers. Every row
+the same wrapper (the untrained structured policy) or one of the task's controllers. A task may
+need a file made once before its rows run (`prepare_task`: the peg's field, fitted to its
+demonstrations in `OUT/peg_field.pt`); its rows name it by `OutFile`. Every row
 then runs `eval_episodes` deterministic episodes from the same held-out starts (seeds
 `eval_seed + i`, default `EVAL_SEED`; training resets are seeded from the run's seed and its
 envs', 0-99, and the wrappers' tuning used starts 10000-10019, docs/results/rl.md).
@@ -22,6 +24,8 @@ seeds with the min-max band, and each row's held-out success as bars.
 from __future__ import annotations
 
 import json
+import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -43,6 +47,39 @@ CAGE_CEP = {"offset_range": 0.3, "offset_fade": 0.1}
 
 
 @dataclass(frozen=True)
+class OutFile:
+    """A row's argument that is the path of a file its task makes in the experiment's folder."""
+
+    name: str
+
+
+# the peg with its wall moved by up to 3 cm and turned by up to 5 degrees per episode: the field
+# fitted to the unmoved wall's demonstrations misses the hole unless the agent moves its goal
+PEG_LAYOUT = {"wall_shift": 0.03, "wall_turn": math.radians(5)}
+PEG_FIELD = OutFile("peg_field.pt")
+PEG_FIELD_DEMOS, PEG_FIELD_ITERATIONS = 100, 3000  # the 10 % column of `mg eval peg`: 100 % success
+# offsets up to 10 cm and 0.15 rad: the 5 cm of `mg eval peg`'s example cannot hold the peg back
+# from the wall (it reaches 4.8 cm past the face), so an agent's only way out of a collision was
+# to find the hole at once; eight gradient steps per vector step (one per agent step)
+PEG_IFLOW = {"checkpoint": PEG_FIELD, "inner_steps": 10, "max_offset": 0.1, "max_angle": 0.15}
+PEG_SAC = {**CAGE_SAC, "gradient_steps": 8}
+
+
+def make_peg_field(out: Path) -> None:
+    """The bounded SE(2) field fitted to the first 100 RRT-Connect demonstrations (seed 0) of
+    the unmoved wall, saved as `OUT/peg_field.pt` unless it is there."""
+    from mg_envs.se2_peg.demos import peg_demonstrations
+    from training.experiments.peg import fit_peg_field
+
+    path = out / PEG_FIELD.name
+    if not path.exists():
+        print(f"fitting the peg's field to {PEG_FIELD_DEMOS} demonstrations into {path}")
+        out.mkdir(parents=True, exist_ok=True)
+        demos = peg_demonstrations(PEG_FIELD_DEMOS, seed=0)
+        fit_peg_field("se2-bounded", demos, PEG_FIELD_ITERATIONS, seed=0, checkpoint=path)
+
+
+@dataclass(frozen=True)
 class LearnedRow:
     name: str
     wrapper: str
@@ -60,6 +97,7 @@ class FixedRow:
     wrapper: str = "none"
     wrapper_kwargs: dict = field(default_factory=dict)
     policy: str | None = None  # a name of the task's declared policies (`mg_envs.task.Task.policies`)
+    policy_kwargs: dict = field(default_factory=dict)  # the policy factory's arguments
 
 
 @dataclass(frozen=True)
@@ -69,6 +107,7 @@ class RLTask:
     learned: tuple[LearnedRow, ...]
     fixed: tuple[FixedRow, ...]
     envs: int = 8  # envs per training run, batched (`--vectorization batched`)
+    prepare: Callable[[Path], None] | None = None  # makes the task's `OutFile`s in the folder
 
     def rows(self) -> tuple[str, ...]:
         return tuple(row.name for row in (*self.fixed, *self.learned))
@@ -89,7 +128,33 @@ TASKS = {
             FixedRow("rmp", policy="rmp"),
         ),
     ),
+    "peg": RLTask(
+        env_id="mg/SE2Peg-v0",
+        env_kwargs=PEG_LAYOUT,
+        learned=(
+            LearnedRow("iflow-sac", "iflow-goal", "sac", False, PEG_IFLOW, PEG_SAC),
+            LearnedRow("iflow-sac-her", "iflow-goal", "sac", True, PEG_IFLOW, PEG_SAC),
+            LearnedRow("direct-sac", "none", "sac", False, {}, PEG_SAC),
+        ),
+        fixed=(
+            FixedRow("iflow-untrained", "iflow-goal", PEG_IFLOW),
+            # the expert told where the hole is: the same field towards the moved wall's goal
+            FixedRow("field-at-hole", policy="field", policy_kwargs={"checkpoint": PEG_FIELD}),
+        ),
+        prepare=make_peg_field,
+    ),
 }
+
+
+def in_folder(kwargs: dict, out: str | Path) -> dict:
+    """`kwargs` with each `OutFile` replaced by its path in the experiment's folder `out`."""
+    return {key: str(Path(out) / value.name) if isinstance(value, OutFile) else value for key, value in kwargs.items()}
+
+
+def prepare_task(task: str, out: Path) -> None:
+    """Make the files the task's rows need in `out` (once: kept for the next runs)."""
+    if TASKS[task].prepare is not None:
+        TASKS[task].prepare(out)
 
 
 @dataclass(frozen=True)
@@ -126,7 +191,7 @@ def run_config(job: RLJob) -> RunConfig:
         algo=row.algo,
         wrapper=row.wrapper,
         env_kwargs=dict(spec.env_kwargs),
-        wrapper_kwargs=dict(row.wrapper_kwargs),
+        wrapper_kwargs=in_folder(row.wrapper_kwargs, job.out),
         hyperparameters=json.loads(json.dumps(row.hyperparameters)),
         timesteps=job.timesteps,
         seed=job.seed,
@@ -150,7 +215,7 @@ def train_and_evaluate(job: RLJob) -> dict[str, Any]:
     base = {"task": job.task, "row": job.row, "eval_episodes": job.eval_episodes, "eval_seed": job.eval_seed}
     fixed = next((row for row in spec.fixed if row.name == job.row), None)
     if fixed is not None:
-        episodes = fixed_row_episodes(spec, fixed, job.eval_episodes, job.eval_seed)
+        episodes = fixed_row_episodes(spec, fixed, job.eval_episodes, job.eval_seed, Path(job.out))
         return {**base, "wrapper": fixed.wrapper, "algo": None, "her": False, "seed": None, "timesteps": 0,
                 "wall_s": 0.0, **_outcomes(episodes), "safety_violations_in_training": None}  # fmt: skip
     folder, config = run_folder(job), run_config(job)
@@ -176,7 +241,7 @@ def _outcomes(episodes: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
-def fixed_row_episodes(spec: RLTask, row: FixedRow, episodes: int, eval_seed: int) -> list[dict[str, Any]]:
+def fixed_row_episodes(spec: RLTask, row: FixedRow, episodes: int, eval_seed: int, out: Path) -> list[dict[str, Any]]:
     """The fixed row's deterministic episodes from the held-out starts, measured as
     `mg eval policy` measures a trained agent (`training.experiments.policy.policy_episodes`)."""
     from training.experiments.policy import policy_episodes
@@ -186,12 +251,13 @@ def fixed_row_episodes(spec: RLTask, row: FixedRow, episodes: int, eval_seed: in
 
     # a run's configuration for make_env, which reads its env and wrapper (no algorithm)
     config = RunConfig(env_id=spec.env_id, algo="sac", wrapper=row.wrapper, env_kwargs=dict(spec.env_kwargs),
-                       wrapper_kwargs=dict(row.wrapper_kwargs))  # fmt: skip
+                       wrapper_kwargs=in_folder(row.wrapper_kwargs, out))  # fmt: skip
     env = make_env(config, flatten=False)  # the controllers read the Dict observation
     factory = resolve_policy(policy_path(spec.env_id, row.policy or "hold"))
+    policy_kwargs = in_folder(row.policy_kwargs, out)
     try:
         seeds = [eval_seed + i for i in range(episodes)]
-        return policy_episodes(env, lambda seed: factory(env, seed), seeds, gamma=0.99, progress=False)
+        return policy_episodes(env, lambda seed: factory(env, seed, **policy_kwargs), seeds, gamma=0.99, progress=False)
     finally:
         env.close()
 

@@ -357,6 +357,14 @@ def test_bench_iflow_rows_per_chart_model_and_batch(tmp_path):
         assert row["queries_per_s"] == pytest.approx(row["batch"] / (row["median_us"] * 1e-6))
 
 
+def test_bench_iflow_times_the_compiled_snapshots_on_se2_and_se3_only(tmp_path):
+    path = tmp_path / "iflow.json"
+    main(["bench", "iflow", "--charts", "s2,se2,se3", "--models", "bounded-compiled,bounded-numpy", "--batch", "2",
+          "--calls", "2", "--rounds", "1", "--json", str(path)])  # fmt: skip
+    settings = [(r["chart"], r["model"]) for r in read(path)]
+    assert settings == [("se2", "bounded-compiled"), ("se3", "bounded-compiled"), ("se3", "bounded-numpy")]
+
+
 @pytest.mark.slow  # end to end, several seconds: .ci/run's second pass
 def test_bench_grasp_sampling_rows(tmp_path):
     main(["bench", "grasp-sampling", "--grasps", "4,8", "--rounds", "1", "--json", str(tmp_path / "grasp.json")])

@@ -5,10 +5,11 @@ uniformly in the chart's first cover (seeded), the field in float32 as the evals
 Models: `bounded` (the stable field through the bounded flow of a time-dependent ψ: on S² and
 SE(2) with 20 Euler steps as `mg eval lasa-s2` and `mg eval peg` fit it, on SE(3) the field of
 `mg eval pour`, 10 steps on its 1.5 m chart box), `coupling` (the stable field through an affine
-coupling INN), `mlp` (the unconstrained field) and, on SE(3), `bounded-compiled`: the same
-bounded field through `FastSE3Field`, one pose per call, float64, as `ArmFieldPolicy` queries it
-in `mg eval pour`, and `bounded-numpy`: its numpy reference path (`reference=True`) (a batch is
-a loop over its poses; on other charts these two are skipped). Every (chart, model,
+coupling INN), `mlp` (the unconstrained field), on SE(3) and SE(2) `bounded-compiled`: the same
+bounded field through `FastSE3Field` / `FastSE2Field`, one pose per call, float64, as
+`ArmFieldPolicy` queries it in `mg eval pour` and `mg eval peg`, and on SE(3) `bounded-numpy`:
+`FastSE3Field`'s numpy reference path (`reference=True`) (a batch is a loop over its poses;
+on other charts these are skipped). Every (chart, model,
 batch) is timed in `rounds` turns of `calls` calls, the turns of the different settings
 interleaved so that a slow spell of the host hits them all (`median_us` is the median over the
 turns of the mean time per call). Weights are as built (seed 0): the cost does not depend on them.
@@ -25,20 +26,25 @@ from tqdm import tqdm
 
 from mg_envs.lie import s2, se2, se3
 from mg_policies.iflow import S2Chart, SE2Chart, SE3Chart, StableVectorField
-from mg_policies.iflow.fast_field import FastSE3Field
+from mg_policies.iflow.fast_field import FastSE2Field, FastSE3Field
 from mg_policies.iflow.models import build_field
 from training.experiments import pour
 
 CHARTS = ("s2", "se2", "se3")
 MODELS = ("bounded", "bounded-compiled", "bounded-numpy", "coupling", "mlp")
 ONE_POSE_MODELS = {"bounded-compiled": False, "bounded-numpy": True}  # FastSE3Field's `reference`
+ONE_POSE_CHARTS = {"bounded-compiled": ("se2", "se3"), "bounded-numpy": ("se3",)}
 
 
 class _LoopedFastField:
-    """`FastSE3Field` of the bounded SE(3) field, with `velocity` over a batch as a loop."""
+    """The compiled snapshot of the bounded SE(3) or SE(2) field, with `velocity` over a batch as
+    a loop."""
 
     def __init__(self, field: StableVectorField, reference: bool):
-        self.fast = FastSE3Field(field.double(), reference=reference)
+        if isinstance(field.chart, SE2Chart):
+            self.fast = FastSE2Field(field.double())
+        else:
+            self.fast = FastSE3Field(field.double(), reference=reference)
 
     def eval(self):
         return self
@@ -49,7 +55,7 @@ class _LoopedFastField:
 
 
 def build(chart_name: str, model: str):
-    """The model's field (`mg_policies.iflow.models`) on the chart, or its `FastSE3Field` loop."""
+    """The model's field (`mg_policies.iflow.models`) on the chart, or its compiled snapshot's loop."""
     if model in ONE_POSE_MODELS:
         return _LoopedFastField(build(chart_name, "bounded"), ONE_POSE_MODELS[model])
     if chart_name == "se3":  # as `mg eval pour` builds them
@@ -74,7 +80,13 @@ def bench_iflow(charts, models, batches, threads: int = 1, calls: int = 50, roun
     """The rows of the module docstring."""
     previous = torch.get_num_threads()
     torch.set_num_threads(threads)
-    settings = [(c, m, b) for c in charts for m in models for b in batches if m not in ONE_POSE_MODELS or c == "se3"]
+    settings = [
+        (c, m, b)
+        for c in charts
+        for m in models
+        for b in batches
+        if m not in ONE_POSE_MODELS or c in ONE_POSE_CHARTS[m]
+    ]
     fields = {(c, m): build(c, m).eval() for c, m, _ in settings}
     inputs = {(c, b): query_points(c, b) for c in charts for b in batches}
     samples: dict[tuple, list[float]] = {setting: [] for setting in settings}

@@ -65,8 +65,8 @@ class SE2PegEnv(ArmGoalEnv):
     - `achieved_goal` (4,): the tip's pose (x, y, cos θ, sin θ).
     - `desired_goal` (4,): the insertion pose in the same form: (0.808, 0.25, 1, 0).
     With a varied layout (`wall_shift` or `wall_turn`) the observation is (18,): the pose of the
-    hole's mouth (x, y, cos θ, sin θ, its axis's heading θ) follows, and `desired_goal` is the
-    moved wall's insertion pose.
+    hole's mouth follows, (x, y, cos θ, sin θ) with θ the heading of the hole's axis, and
+    `desired_goal` is the moved wall's insertion pose.
     `env.unwrapped.goal_pose` is this episode's insertion pose as a 3x3 SE(2) matrix,
     `nominal_goal_pose` the unmoved wall's (the demonstrations' goal), `goal_configuration` one
     joint configuration reaching the latter (the least bent one), `tip_pose()` the tip's pose now.
@@ -134,7 +134,7 @@ class SE2PegEnv(ArmGoalEnv):
         self.checker = clearance_checker(model, self.qpos_ids)
         self.nominal_goal_pose = insertion_pose()
         self.wall_pose = np.eye(3)  # the wall's SE(2) transform this episode (`wall_transform`)
-        self.goal_pose = self.nominal_goal_pose
+        self.goal_pose = self.nominal_goal_pose.copy()  # moved with the wall; the nominal one never
         self._desired_goal = se2_goal_vector(self.goal_pose)
         self._collided = False
         self.observation_space = self._observation_space()

@@ -48,9 +48,9 @@ def _mlp(params: list[tuple[np.ndarray, np.ndarray]], x: np.ndarray) -> np.ndarr
 
 class _FieldSnapshot:
     """The bounded stable field's weights with its constants folded, in float64: what the
-    compiled queries evaluate (module docstring)."""
+    compiled queries evaluate (module docstring); a subclass names its `chart_type`."""
 
-    chart_type: type = SE3Chart
+    chart_type: type
 
     def __init__(self, field: StableVectorField):
         name, chart = type(self).__name__, self.chart_type.__name__
@@ -101,6 +101,8 @@ class FastSE2Field(_FieldSnapshot):
 class FastSE3Field(_FieldSnapshot):
     """`velocity(x, goal)` of a stable SE(3) field for one pose, compiled or (`reference`) in
     numpy (module docstring)."""
+
+    chart_type = SE3Chart
 
     def __init__(self, field: StableVectorField, reference: bool = False):
         super().__init__(field)

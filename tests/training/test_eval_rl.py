@@ -64,13 +64,15 @@ def test_the_peg_field_is_fitted_once_into_the_folder(tmp_path, monkeypatch):
     monkeypatch.setenv("MG_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.setattr(rl, "PEG_FIELD_DEMOS", 2)
     monkeypatch.setattr(rl, "PEG_FIELD_ITERATIONS", 5)
-    rl.prepare_task("peg", tmp_path / "rl")
+    rl.prepare_task("peg", tmp_path / "rl", ["direct-sac"])  # no row of these needs the field
     path = tmp_path / "rl" / "peg_field.pt"
+    assert not path.exists()
+    rl.prepare_task("peg", tmp_path / "rl", ["field-at-hole", "direct-sac"])
     field, config = load_checkpoint(path)
     assert (config["model"], config["demos"], config["space"]) == ("se2-bounded", 2, "task")
     np.testing.assert_array_equal(config["goal"], insertion_pose())  # the unmoved wall's, the demonstrations' goal
     stamp = path.stat().st_mtime_ns
-    rl.prepare_task("peg", tmp_path / "rl")  # there: kept
+    rl.prepare_task("peg", tmp_path / "rl", ["iflow-sac"])  # there: kept
     assert path.stat().st_mtime_ns == stamp
     assert rl.in_folder({"checkpoint": rl.PEG_FIELD, "inner_steps": 10}, "runs/x") == {
         "checkpoint": "runs/x/peg_field.pt",

@@ -61,7 +61,7 @@ def cmd_eval_rl(args: argparse.Namespace) -> None:
     jobs = rl_jobs(args.task, rows, args.seeds, args.timesteps, args.seed, out, args.eval_episodes, args.eval_seed)
     meta = run_metadata(args.seed, task=args.task, seeds=args.seeds, timesteps=args.timesteps,
                         eval_episodes=args.eval_episodes, eval_seed=args.eval_seed, out=str(out))  # fmt: skip
-    prepare_task(args.task, out)
+    prepare_task(args.task, out, rows)
     results = run_jobs(train_and_evaluate, jobs, desc=f"eval rl {args.task}", unit="row", **runner_kwargs(args))
     out.mkdir(parents=True, exist_ok=True)
     plot_rl(jobs, results, out / f"rl_{args.task}.png")

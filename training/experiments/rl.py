@@ -151,10 +151,14 @@ def in_folder(kwargs: dict, out: str | Path) -> dict:
     return {key: str(Path(out) / value.name) if isinstance(value, OutFile) else value for key, value in kwargs.items()}
 
 
-def prepare_task(task: str, out: Path) -> None:
-    """Make the files the task's rows need in `out` (once: kept for the next runs)."""
-    if TASKS[task].prepare is not None:
-        TASKS[task].prepare(out)
+def prepare_task(task: str, out: Path, rows: list[str]) -> None:
+    """Make the files the task's chosen `rows` need in `out` (once: kept for the next runs);
+    nothing when none of them names an `OutFile`."""
+    spec = TASKS[task]
+    arguments = [row.wrapper_kwargs for row in (*spec.fixed, *spec.learned) if row.name in rows]
+    arguments += [row.policy_kwargs for row in spec.fixed if row.name in rows]
+    if spec.prepare is not None and any(isinstance(v, OutFile) for kwargs in arguments for v in kwargs.values()):
+        spec.prepare(out)
 
 
 @dataclass(frozen=True)

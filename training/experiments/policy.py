@@ -12,6 +12,7 @@ import numpy as np
 from tqdm import tqdm
 
 from training.train.epoch_log import collided, succeeded
+from training.train.observation_norm import observation_normaliser
 from training.train.run_config import RunConfig, make_env
 from training.train.sb3 import new_model
 from training.train.sb3_files import load_model
@@ -36,7 +37,8 @@ def trained_policy(config: RunConfig, out: Path, env, trust: bool = False):
 
         return act
     model = load_model(config, out, env, new_model, trust=trust)
-    return lambda observation: model.predict(observation, deterministic=True)[0]
+    normalise = observation_normaliser(out, env.observation_space, config.hyperparameters)
+    return lambda observation: model.predict(normalise(observation), deterministic=True)[0]
 
 
 def eval_policy(

@@ -13,7 +13,9 @@ the wrapper's normalised action space
 - `model.zip` (SB3) or `model.pt` (torchrl) and `state.json` (timesteps done), written at
   every epoch's end and on Ctrl-C, so that `--resume` continues an interrupted run; the envs
   start new episodes on resuming. The off-policy algorithms' `replay_buffer.npz` (up to its
-  used size) is written on Ctrl-C and at the end only (the thesis's 200k transitions take 100 MB).
+  used size) is written on Ctrl-C and at the end only (the thesis's 200k transitions take 100 MB);
+  with `normalize_observations`, `observation_norm.npz` beside the model
+  (`training.train.observation_norm`).
 
 `--resume` and `mg eval policy` read an SB3 model's weights only, never unpickling what a run
 folder holds (`training.train.sb3_files`); `--trust-run-folder` uses SB3's own loader.

@@ -14,6 +14,7 @@ from tqdm import tqdm
 from mg_envs.errors import UsageError
 from training.train.checkpoints import Checkpoints
 from training.train.epoch_log import EpochLog
+from training.train.observation_norm import normalised_env, save_statistics
 from training.train.run_config import RunConfig, make_env
 from training.train.sb3_files import (
     BUFFER,
@@ -51,6 +52,7 @@ def new_model(config: RunConfig, vec_env):
 
     hyper = copy.deepcopy(config.hyperparameters)  # SB3 writes into policy_kwargs (use_sde): not into run.json
     prior_start = hyper.pop("prior_start", False)
+    hyper.pop("normalize_observations", None)  # the env's: `training.train.observation_norm`
     noise_std = hyper.pop("action_noise_std", None)
     if noise_std is not None:
         dim = vec_env.action_space.shape[0]
@@ -122,6 +124,7 @@ def _sb3_saver(model, with_buffer: bool):
     def save(out: Path) -> None:
         model.save(out / "model.zip.tmp")  # SB3 appends nothing to a name with a suffix
         os.replace(out / "model.zip.tmp", out / "model.zip")
+        save_statistics(model.get_env(), out)
         if with_buffer:
             save_replay_buffer(model, out)
 
@@ -153,7 +156,7 @@ def train_sb3(
     """Train the run (`resume`: from its folder, `trust`: through SB3's unpickling load)."""
     from stable_baselines3.common.callbacks import BaseCallback
 
-    vec_env = _vector_env(config)
+    vec_env = normalised_env(_vector_env(config), config.hyperparameters, out if resume else None)
     off_policy = config.algo != "ppo"
     model = _resumed_model(config, out, vec_env, trust) if resume else new_model(config, vec_env)
     # the replay buffer (100 MB for the thesis's 200k transitions) is written on Ctrl-C and at the

@@ -36,7 +36,8 @@ def test_eval_rl_cage_trains_evaluates_and_reuses_its_runs(tmp_path, capsys):
     assert learned["safety_violations_in_training"] == 0 and learned["eval_episodes"] == 1
     assert learned["eval_seed"] == 20000  # past the starts the wrappers were tuned on
     run = json.loads((out / "cep-sac-her-s0" / "run.json").read_text())
-    assert run["wrapper_kwargs"] == {"offset_range": 0.3, "offset_fade": 0.1} and run["envs"] == 8
+    assert run["wrapper_kwargs"] == rl.CAGE_CEP and run["envs"] == 8
+    assert run["hyperparameters"]["learning_rate"] == 1e-4
     assert (out / "rl_cage.png").stat().st_size > 10_000
     progress_before = (out / "cep-sac-her-s0" / "progress.csv").read_text()
     main([*command, "--timesteps", "300"])  # the run is there: reused, not retrained

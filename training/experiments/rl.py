@@ -39,11 +39,15 @@ from training.train.run_config import RunConfig
 EVAL_SEED = 20000
 EPOCH_STEPS = 2500
 
-# the cage's agents: SAC (SB3's defaults but) starting at the structured policy's own action
-# (`prior_start`) and exploring with state-dependent noise (gSDE, std e^-2 at the start): the
-# tuning is described on docs/results/rl.md
-CAGE_SAC = {"prior_start": True, "use_sde": True, "policy_kwargs": {"log_std_init": -2}}
-CAGE_CEP = {"offset_range": 0.3, "offset_fade": 0.1}
+# SAC (SB3's defaults but) starting at the structured policy's own action (`prior_start`) and
+# exploring with state-dependent noise (gSDE, std e^-2 at the start): the tuning is described on
+# docs/results/rl.md
+SAC_FROM_PRIOR = {"prior_start": True, "use_sde": True, "policy_kwargs": {"log_std_init": -2}}
+# the cage's agents learn at 1e-4 (SB3's 3e-4 lost the prior on one seed of three) and scale the
+# target metric within 1/3 to 3 (at 10x a random offset took the arm into the cage in 2 of 84
+# episodes, at 3x in none of 60)
+CAGE_SAC = {**SAC_FROM_PRIOR, "learning_rate": 1e-4}
+CAGE_CEP = {"offset_range": 0.3, "offset_fade": 0.1, "max_metric_scale": 3.0}
 
 
 @dataclass(frozen=True)
@@ -62,7 +66,7 @@ PEG_FIELD_DEMOS, PEG_FIELD_ITERATIONS = 100, 3000  # the 10 % column of `mg eval
 # from the wall (it reaches 4.8 cm past the face), so an agent's only way out of a collision was
 # to find the hole at once; eight gradient steps per vector step (one per agent step)
 PEG_IFLOW = {"checkpoint": PEG_FIELD, "inner_steps": 10, "max_offset": 0.1, "max_angle": 0.15}
-PEG_SAC = {**CAGE_SAC, "gradient_steps": 8}
+PEG_SAC = {**SAC_FROM_PRIOR, "gradient_steps": 8}
 
 
 def make_peg_field(out: Path) -> None:

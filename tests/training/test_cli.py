@@ -152,7 +152,7 @@ def test_bench_cep_ablation_counts_successes_per_setting(tmp_path):
         (["eval", "puck-rl", "--rewards", "r4"], "unknown rewards ['r4']"),
         (["eval", "puck-rl", "--algos", "a2c"], "unknown algos ['a2c']"),
         (["eval", "puck-rl", "--seeds", "0"], "eval puck-rl: argument --seeds: must be an integer >= 1"),
-        (["eval", "policy"], "eval policy: the following arguments are required: DIR"),
+        (["eval", "policy"], "mg eval policy takes a run's folder DIR or --agent NAME (one of them)"),
         (["eval", "grasp", "--models", "dif,gan"], "unknown models ['gan']"),
         (["eval", "grasp", "--objects", "all"], "eval grasp: argument --objects: invalid choice: 'all'"),
         (["eval", "grasp", "--checkpoint", "no.pt"], "no checkpoint file at no.pt"),

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from mg_envs.errors import UsageError
 from training.arguments import TRUST_HELP, positive_int, seed_int, torch_device
 from training.output_paths import add_json_option, output_folder, results_folder
 
@@ -70,11 +71,19 @@ def cmd_eval_rl(args: argparse.Namespace) -> None:
 
 
 def cmd_eval_policy(args: argparse.Namespace) -> None:
+    from training.agents import agent_folder
     from training.experiments.policy import eval_policy
     from training.report import report, run_metadata
 
-    meta = run_metadata(args.seed, run=str(args.folder), episodes=args.episodes)
-    config, rows = eval_policy(args.folder, args.episodes, args.seed, trust=args.trust_run_folder)
+    if (args.folder is None) == (args.agent is None):
+        raise UsageError("mg eval policy takes a run's folder DIR or --agent NAME (one of them)")
+    if args.agent is not None and args.trust_run_folder:
+        raise UsageError("--trust-run-folder is for run folders; a shipped --agent is read as it is")
+    folder = agent_folder(args.agent) if args.agent is not None else args.folder
+    meta = run_metadata(args.seed, run=str(args.folder or f"agent {args.agent}"), episodes=args.episodes)
+    config, rows = eval_policy(
+        folder, args.episodes, args.seed, trust=args.trust_run_folder, acting_only=args.agent is not None
+    )
     report(
         "eval policy", rows, {**meta, "env": config.env_id, "algo": config.algo, "wrapper": config.wrapper}, args.json
     )
@@ -151,9 +160,15 @@ def add_eval_rl(subparsers) -> None:
 
 
 def add_eval_policy(subparsers) -> None:
-    """`mg eval policy DIR`."""
-    policy = subparsers.add_parser("policy", help="reload an agent trained by mg train and run it")
-    policy.add_argument("folder", metavar="DIR", help="the run's folder (mg train's --out)")
+    """`mg eval policy DIR | --agent NAME`."""
+    from training.agents import shipped_agents
+
+    policy = subparsers.add_parser("policy", help="reload an agent trained by mg train, or a shipped one, and run it")
+    policy.add_argument("folder", metavar="DIR", nargs="?", help="the run's folder (mg train's --out)")
+    names = ", ".join(shipped_agents()) or "none yet"
+    policy.add_argument(
+        "--agent", metavar="NAME", help=f"a shipped agent instead ({names}); --seed 20000: its table's held-out starts"
+    )
     policy.add_argument("--episodes", type=positive_int, default=10, help="episodes (default 10)")
     policy.add_argument("--seed", type=seed_int, default=0, help="seed of the first episode; the next ones count up")
     add_json_option(policy)

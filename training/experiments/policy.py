@@ -18,9 +18,10 @@ from training.train.sb3 import new_model
 from training.train.sb3_files import load_model
 
 
-def trained_policy(config: RunConfig, out: Path, env, trust: bool = False):
+def trained_policy(config: RunConfig, out: Path, env, trust: bool = False, acting_only: bool = False):
     """`policy(observation) -> action`, the run's agent acting deterministically; an SB3 model
-    is read without unpickling unless `trust` (`training.train.sb3_files`)."""
+    is read without unpickling unless `trust`, an acting model (a shipped agent's) with
+    `acting_only` (`training.train.sb3_files`)."""
     if config.algo == "torchrl-ppo":
         import torch
         from tensordict import TensorDict
@@ -36,13 +37,13 @@ def trained_policy(config: RunConfig, out: Path, env, trust: bool = False):
                 return actor(data)["action"].numpy()
 
         return act
-    model = load_model(config, out, env, new_model, trust=trust)
+    model = load_model(config, out, env, new_model, trust=trust, acting_only=acting_only)
     normalise = observation_normaliser(out, env.observation_space, config.hyperparameters)
     return lambda observation: model.predict(normalise(observation), deterministic=True)[0]
 
 
 def eval_policy(
-    out: str | Path, episodes: int, seed: int, progress: bool = True, trust: bool = False
+    out: str | Path, episodes: int, seed: int, progress: bool = True, trust: bool = False, acting_only: bool = False
 ) -> tuple[RunConfig, list[dict[str, Any]]]:
     import torch
 
@@ -50,7 +51,7 @@ def eval_policy(
     config = RunConfig.read(out)
     torch.set_num_threads(1)
     env = make_env(config)
-    policy = trained_policy(config, out, env, trust=trust)
+    policy = trained_policy(config, out, env, trust=trust, acting_only=acting_only)
     gamma = float(config.hyperparameters.get("gamma", 0.99))
     try:
         rows = policy_episodes(env, lambda _: policy, [seed + i for i in range(episodes)], gamma, progress)

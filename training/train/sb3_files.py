@@ -9,7 +9,9 @@ folder would run code on `mg eval policy` or `mg train --resume`. Here instead:
   weights and optimiser states (the `.pth` entries, `torch.load(weights_only=True)` through
   SB3's `load_from_zip_file(load_data=False)`) and, from the JSON of `data`, the plain counters
   `COUNTERS`; the serialised entries are never decoded. `trust=True` (`--trust-run-folder`)
-  calls SB3's `load` as it is, for folders one wrote oneself with other code.
+  calls SB3's `load` as it is, for folders one wrote oneself with other code. An *acting* model
+  (`write_acting_model`: a shipped agent's, `training.agents`) holds only the policy weights that
+  choose actions (`acting_keys`) and the counters: `load_model(acting_only=True)` reads it.
 - `save_replay_buffer` / `load_replay_buffer` keep the off-policy replay buffer as
   `replay_buffer.npz`: each of the buffer's arrays up to its used size (a buffer of 200k
   transitions holding 1,000 writes 1,000), its position and whether it wrapped; for HER's
@@ -71,9 +73,55 @@ def sb3_class(algo: str):
     return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3, "ddpg": sb3.DDPG}[algo]
 
 
-def load_model(config, out: Path, env, new_model: Callable, trust: bool = False):
+def acting_keys(algo: str, keys) -> list[str]:
+    """The entries of an SB3 policy's state dict that choose its actions: the actor's of SAC,
+    TD3 and DDPG, all but the value function's of PPO (no critic, no target network)."""
+    if algo == "ppo":
+        return [key for key in keys if not key.startswith(("value_net.", "mlp_extractor.value_net."))]
+    return [key for key in keys if key.startswith("actor.")]
+
+
+def write_acting_model(run: Path, path: Path, algo: str) -> None:
+    """`path`, an SB3 zip of the model of the run folder `run` with only what acting needs: the policy's
+    `acting_keys`, its torch variables and `COUNTERS` as the JSON `data` (module docstring)."""
+    import stable_baselines3
+    import torch
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    from training.output_paths import write_atomically
+
+    run_zip = _model_zip(run)
+    counters = _counters(run_zip)
+    _, params, variables = load_from_zip_file(run_zip, load_data=False, device="cpu")
+    policy = params["policy"]
+    acting = {key: policy[key] for key in acting_keys(algo, policy)}
+
+    def write(temporary: Path) -> None:
+        with zipfile.ZipFile(temporary, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+            archive.writestr("data", json.dumps(counters))
+            with archive.open("policy.pth", "w") as handle:
+                torch.save(acting, handle)
+            with archive.open("pytorch_variables.pth", "w") as handle:
+                torch.save(variables, handle)
+            archive.writestr("_stable_baselines3_version", stable_baselines3.__version__)
+
+    write_atomically(path, write)
+
+
+def _load_acting_weights(model, algo: str, params: dict) -> None:
+    """The policy's acting weights from an acting model's `params`; the rest stays as built."""
+    state = params.get("policy", {})
+    expected = acting_keys(algo, model.policy.state_dict())
+    if set(params) != {"policy"} or sorted(state) != sorted(expected):
+        raise ValueError(f"an acting model holds the policy's {sorted(expected)}, this one {sorted(state)} "
+                         f"and the entries {sorted(params)}")  # fmt: skip
+    model.policy.load_state_dict(state, strict=False)
+
+
+def load_model(config, out: Path, env, new_model: Callable, trust: bool = False, acting_only: bool = False):
     """The SB3 model of the run `config` in the folder `out`, acting in (the vector env) `env`;
-    `new_model(config, env)` builds the fresh model its weights go into (module docstring)."""
+    `new_model(config, env)` builds the fresh model its weights go into (module docstring);
+    `acting_only`: the folder's model is an acting one (`write_acting_model`)."""
     from stable_baselines3.common.save_util import load_from_zip_file, recursive_setattr
 
     path = _model_zip(out)
@@ -86,7 +134,10 @@ def load_model(config, out: Path, env, new_model: Callable, trust: bool = False)
     model = new_model(config, env)
     try:
         _, params, variables = load_from_zip_file(path, load_data=False, device="cpu")
-        model.set_parameters(params, exact_match=True, device="cpu")
+        if acting_only:
+            _load_acting_weights(model, config.algo, params)
+        else:
+            model.set_parameters(params, exact_match=True, device="cpu")
         expected = model._get_torch_save_params()[1]
         if sorted(variables or {}) != sorted(expected):
             raise ValueError(f"its torch variables are {sorted(variables or {})}, {config.algo} has {sorted(expected)}")

@@ -98,6 +98,9 @@ class SE2PegEnv(ArmGoalEnv):
       camera looks down on the plane of the arm).
     - `wall_shift` (m, at most 0.1) and `wall_turn` (rad, at most 15 degrees): the per-episode
       layout's range (Starting State); 0 and 0 (the default) keep the thesis's wall.
+      `set_curriculum(wall_shift, wall_turn)` narrows the range from the next reset on, within
+      the constructor's (a training curriculum, `training.train.curriculum`); the observation
+      keeps the hole's pose.
 
     ## Version History
     - v0: initial version.
@@ -118,7 +121,8 @@ class SE2PegEnv(ArmGoalEnv):
                 f"need 0 <= wall_shift <= {MAX_WALL_SHIFT} m and 0 <= wall_turn <= {MAX_WALL_TURN:.4f} rad, "
                 f"got {wall_shift}, {wall_turn}"
             )
-        self.wall_shift, self.wall_turn = float(wall_shift), float(wall_turn)
+        self.wall_shift, self.wall_turn = float(wall_shift), float(wall_turn)  # the range drawn from
+        self.layout_range = (self.wall_shift, self.wall_turn)  # the constructor's: set_curriculum's bound
         robot, self.goal_configuration = planar_robot_and_goal()
         model = peg_scene(robot).compile()
         super().__init__(
@@ -157,7 +161,18 @@ class SE2PegEnv(ArmGoalEnv):
 
     @property
     def layout_varies(self) -> bool:
-        return self.wall_shift > 0.0 or self.wall_turn > 0.0
+        return self.layout_range[0] > 0.0 or self.layout_range[1] > 0.0
+
+    def set_curriculum(self, wall_shift: float | None = None, wall_turn: float | None = None) -> None:
+        """Draw the layouts of the next resets within `wall_shift` and `wall_turn` (Arguments);
+        None keeps one as it is."""
+        shift, turn = self.layout_range
+        wall_shift = self.wall_shift if wall_shift is None else wall_shift
+        wall_turn = self.wall_turn if wall_turn is None else wall_turn
+        if not (0.0 <= wall_shift <= shift and 0.0 <= wall_turn <= turn):
+            raise ValueError(f"need 0 <= wall_shift <= {shift} and 0 <= wall_turn <= {turn} (the env's range), "
+                             f"got {wall_shift}, {wall_turn}")  # fmt: skip
+        self.wall_shift, self.wall_turn = float(wall_shift), float(wall_turn)
 
     def _move_wall(self) -> None:
         """Draw this episode's wall (Starting State) and put it in the scene and the checker."""

@@ -62,6 +62,7 @@ RULES: dict[str, tuple[Callable[[Any], bool], str]] = {
     "replay_buffer_kwargs": ((lambda v: isinstance(v, dict)), "a JSON object"),
     "prior_start": ((lambda v: isinstance(v, bool)), "true or false"),  # mg's: training.train.sb3.start_at_prior
     "normalize_observations": ((lambda v: isinstance(v, bool)), "true or false"),  # training.train.observation_norm
+    "curriculum": ((lambda v: isinstance(v, dict)), "a JSON object"),  # training.train.curriculum
 }
 TORCHRL_KEYS = ("learning_rate", "n_steps", "batch_size", "gamma", "gae_lambda", "clip_range", "n_epochs",
                 "ent_coef", "vf_coef", "max_grad_norm", "net_arch")  # fmt: skip

@@ -13,6 +13,7 @@ from tqdm import tqdm
 
 from mg_envs.errors import UsageError
 from training.train.checkpoints import Checkpoints
+from training.train.curriculum import Curriculum
 from training.train.epoch_log import EpochLog
 from training.train.observation_norm import normalised_env, save_statistics
 from training.train.run_config import RunConfig, make_env
@@ -53,6 +54,7 @@ def new_model(config: RunConfig, vec_env):
     hyper = copy.deepcopy(config.hyperparameters)  # SB3 writes into policy_kwargs (use_sde): not into run.json
     prior_start = hyper.pop("prior_start", False)
     hyper.pop("normalize_observations", None)  # the env's: `training.train.observation_norm`
+    hyper.pop("curriculum", None)  # the env's: `training.train.curriculum`
     noise_std = hyper.pop("action_noise_std", None)
     if noise_std is not None:
         dim = vec_env.action_space.shape[0]
@@ -157,6 +159,8 @@ def train_sb3(
     from stable_baselines3.common.callbacks import BaseCallback
 
     vec_env = normalised_env(_vector_env(config), config.hyperparameters, out if resume else None)
+    curriculum = Curriculum(config.hyperparameters.get("curriculum"), config.env_kwargs)
+    curriculum.update(vec_env, log.state.timesteps)  # before the first reset
     off_policy = config.algo != "ppo"
     model = _resumed_model(config, out, vec_env, trust) if resume else new_model(config, vec_env)
     # the replay buffer (100 MB for the thesis's 200k transitions) is written on Ctrl-C and at the
@@ -168,6 +172,7 @@ def train_sb3(
     class Epochs(BaseCallback):
         def _on_step(self) -> bool:
             row = log.record(self.locals["rewards"], self.locals["dones"], self.locals["infos"])
+            curriculum.update(vec_env, log.state.timesteps)
             bar.update(len(self.locals["rewards"]))
             if row is not None:
                 checkpoints.save(save, log)

@@ -11,13 +11,13 @@ reaches the networks at the scale of the others.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from mg_envs.errors import UsageError
+from training.output_paths import write_atomically
 
 FILE = "observation_norm.npz"
 CLIP = 10.0  # VecNormalize's default clip_obs
@@ -64,10 +64,12 @@ def save_statistics(vec_env, out: Path) -> None:
     for key, rms in _statistics(normalised.obs_rms).items():
         arrays[_name(key, "mean")], arrays[_name(key, "var")] = rms.mean, rms.var
         arrays[_name(key, "count")] = np.float64(rms.count)
-    temporary = out / (FILE + ".tmp")
-    with temporary.open("wb") as handle:
-        np.savez(handle, **arrays)
-    os.replace(temporary, out / FILE)
+
+    def write(temporary: Path) -> None:
+        with temporary.open("wb") as handle:  # a handle: savez appends no suffix
+            np.savez(handle, **arrays)
+
+    write_atomically(out / FILE, write)
 
 
 def read_statistics(out: Path, like) -> dict:

@@ -67,11 +67,13 @@ def stacked_inputs(steps: list[CompiledStep], controllers: list) -> tuple[np.nda
 
 class Noise:
     """The N(0, I) draws (steps, particles, n) of one optimisation, drawn as `sampling.optimise`
-    draws them (one (particles, n) `torch.randn` per step, in order) from the same generator,
-    into one buffer that numpy and torch share."""
+    draws them (one (particles, n) `torch.randn` per step, in order; in float32 under
+    `fast_noise`, which the kernels widen exactly as the numpy path does) from the same
+    generator, into one buffer that numpy and torch share."""
 
     def __init__(self, config: OptimiserConfig, n: int):
-        self.tensor = torch.empty((config.steps, config.particles, n), dtype=torch.float64)
+        dtype = torch.float32 if config.fast_noise else torch.float64
+        self.tensor = torch.empty((config.steps, config.particles, n), dtype=dtype)
         self.array = self.tensor.numpy()
 
     def draw(self, generator: torch.Generator) -> np.ndarray:

@@ -37,11 +37,16 @@ def _namespace(array: Array):
     return torch if isinstance(array, torch.Tensor) else np
 
 
-def standard_normal(shape: tuple[int, int], like: Array, generator: torch.Generator | None) -> Array:
-    """N(0, I) draws of `like`'s kind, dtype and device, from the torch `generator`."""
+def standard_normal(
+    shape: tuple[int, int], like: Array, generator: torch.Generator | None, fast: bool = False
+) -> Array:
+    """N(0, I) draws of `like`'s kind, dtype and device, from the torch `generator`; `fast`:
+    drawn in float32 (torch's vectorised fill) and widened to `like`'s dtype."""
     if isinstance(like, torch.Tensor):
-        return torch.randn(shape, generator=generator, dtype=like.dtype, device=like.device)
-    return torch.randn(shape, generator=generator, dtype=torch.float64).numpy().astype(like.dtype, copy=False)
+        dtype = torch.float32 if fast else like.dtype
+        return torch.randn(shape, generator=generator, dtype=dtype, device=like.device).to(like.dtype)
+    dtype = torch.float32 if fast else torch.float64
+    return torch.randn(shape, generator=generator, dtype=dtype).numpy().astype(like.dtype, copy=False)
 
 
 @dataclass(frozen=True)
@@ -49,8 +54,11 @@ class OptimiserConfig:
     """particles N, optimisation steps I, method ("cem" or "rwr"), elite fraction (CEM: M =
     ceil(fraction N)), temperature beta (RWR: weights softmax(beta e / std(e)), the energies
     in units of their spread over the particles, so that one beta suits any energy scale),
-    smoothing alpha (Eq. 4.19), and the initial standard deviation as a fraction of the box
-    half-width."""
+    smoothing alpha (Eq. 4.19), the initial standard deviation as a fraction of the box
+    half-width, and `fast_noise`: the N(0, I) draws in float32 (torch's vectorised fill, about
+    6x faster than float64 on the CPU, the cost of a step at thousands of particles), widened
+    to the particles' dtype. Those are other draws than the default's, so other actions: the
+    default keeps float64 draws, those every CEP result was made with."""
 
     particles: int = 50
     steps: int = 1
@@ -59,6 +67,7 @@ class OptimiserConfig:
     temperature: float = 1.0
     smoothing: float = 0.1
     initial_std: float = 1.0
+    fast_noise: bool = False
 
     @property
     def elite_count(self) -> int:
@@ -116,7 +125,7 @@ def optimise(
     std = (config.initial_std / 2) * (upper - lower)
     winners, energies, violations = [], [], []  # each iteration's best particle
     for iteration in range(config.steps):
-        noise = standard_normal((config.particles, len(lower)), lower, generator)
+        noise = standard_normal((config.particles, len(lower)), lower, generator, config.fast_noise)
         particles = xp.clip(std * noise if iteration == 0 else mean + std * noise, lower, upper)
         energy, violation = score(particles)
         key, _ = ranking_key(energy, violation)

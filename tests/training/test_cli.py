@@ -75,14 +75,15 @@ def test_bench_cep_times_cep_and_the_baselines_on_the_same_states(tmp_path):
             "1",
             "--states",
             "30",
+            "--fast-noise",
             "--json",
             str(path),
         ]
     )
     rows = read(path)
-    reference = "cep (numpy reference)"
+    reference, fast = "cep (numpy reference)", "cep (float32 noise)"
     assert [(r["method"], r["particles"]) for r in rows] == [
-        ("cep", 5), ("cep", 20), (reference, 5), (reference, 20), ("rmp", None), ("apf", None)
+        ("cep", 5), ("cep", 20), (fast, 5), (fast, 20), (reference, 5), (reference, 20), ("rmp", None), ("apf", None)
     ]  # fmt: skip
     assert all(0 < r["median_ms"] <= r["p95_ms"] for r in rows)
 

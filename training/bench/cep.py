@@ -81,7 +81,11 @@ def bench_cep(
     seed: int = 0,
     baselines: tuple[str, ...] = ("rmp", "apf"),
     repeats: int = 3,
+    fast_noise: bool = False,
 ) -> list[dict[str, Any]]:
+    """Rows {method, scene, particles, steps, device, median_ms, p95_ms}: CEP at every
+    (particles, steps), compiled and (on the CPU) its numpy reference, with `fast_noise` also
+    compiled with float32 draws (`OptimiserConfig.fast_noise`), then the baselines."""
     rows = []
     for scene in scenes:
         states = record_states(scene, goal, states_per_scene, seed)
@@ -89,19 +93,18 @@ def bench_cep(
         problem = reach_problem(env)
         settings = list(product(particles, steps))
         # on the CPU the compiled step (the default) and the numpy reference it is tested against
-        references = (False, True) if torch.device(device).type == "cpu" else (False,)
+        variants = [("cep", False, False)]  # (label, numpy reference, fast noise)
+        variants += [("cep (float32 noise)", False, True)] if fast_noise else []
+        variants += [("cep (numpy reference)", True, False)] if torch.device(device).type == "cpu" else []
         controllers = [
-            CEPReachController(problem, optimiser=OptimiserConfig(particles=n, steps=i), device=device, seed=seed,
-                               reference=reference)  # fmt: skip
-            for reference in references
+            CEPReachController(problem, optimiser=OptimiserConfig(particles=n, steps=i, fast_noise=fast), device=device,
+                               seed=seed, reference=reference)  # fmt: skip
+            for _, reference, fast in variants
             for n, i in settings
         ] + [BASELINES[name](env, seed).controller for name in baselines]
         timings = time_controllers(controllers, states, repeats, desc=f"bench cep {scene}")
-        labels = [
-            ("cep (numpy reference)" if reference else "cep", n, i, device)
-            for reference in references
-            for n, i in settings
-        ] + [(name, None, None, "cpu") for name in baselines]
+        labels = [(label, n, i, device) for label, _, _ in variants for n, i in settings]
+        labels += [(name, None, None, "cpu") for name in baselines]
         for (method, count, iterations, where), timing in zip(labels, timings):
             row = {"method": method, "scene": scene, "particles": count, "steps": iterations, "device": where}
             rows.append(row | timing)

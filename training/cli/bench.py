@@ -73,6 +73,7 @@ def cmd_bench_cep(args: argparse.Namespace) -> None:
         args.states,
         args.seed,
         repeats=args.repeats,
+        fast_noise=args.fast_noise,
     )
     report("bench cep", rows, meta, args.json)
     if args.ablation:
@@ -238,6 +239,7 @@ def add_bench_cep(subparsers) -> None:
     cep.add_argument("--threads", type=positive_int, default=1, help="torch CPU threads (default 1)")
     cep.add_argument("--states", type=positive_int, default=500, help="recorded states per scene (default 500)")
     cep.add_argument("--repeats", type=positive_int, default=3, help="passes over the states (default 3)")
+    cep.add_argument("--fast-noise", action="store_true", help="also CEP with float32 noise draws (fast_noise)")
     cep.add_argument("--ablation", action="store_true", help="also the particles x steps success table (Table 4.6)")
     add_runner_arguments(cep, episodes=10)
     cep.set_defaults(run=cmd_bench_cep)

@@ -19,6 +19,8 @@ def cmd_eval_cage(args: argparse.Namespace) -> None:
 
     methods = parse_list(args.methods, tuple(POLICIES), "methods")
     cep_options = {"particles": args.particles, "steps": args.steps, "method": args.optimizer, "device": args.device}
+    if args.fast_noise:
+        cep_options["fast_noise"] = True
     meta = run_metadata(args.seed, episodes=args.episodes, cep=cep_options)
     rows, _ = evaluate_cage(
         methods, parse_scenes(args.scenes), args.goal, args.episodes, args.seed, cep_options, **runner_kwargs(args)
@@ -105,6 +107,7 @@ def add_eval_cage(subparsers) -> None:
     cage.add_argument("--steps", type=positive_int, default=1, help="CEP optimisation steps (default 1)")
     cage.add_argument("--optimizer", choices=("cem", "rwr"), default="cem")
     cage.add_argument("--device", type=torch_device, default="cpu", help="torch device of the CEP particles")
+    cage.add_argument("--fast-noise", action="store_true", help="CEP's noise drawn in float32 (faster, other draws)")
     add_runner_arguments(cage, episodes=100)
     cage.set_defaults(run=cmd_eval_cage)
 

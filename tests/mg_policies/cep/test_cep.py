@@ -135,9 +135,10 @@ def test_numpy_and_torch_compositions_score_alike():
     assert 0 < (in_numpy[1] > 0).sum() < len(particles)  # both feasible and infeasible particles
 
 
+@pytest.mark.parametrize("fast_noise", [False, True])
 @pytest.mark.parametrize("method", ["cem", "rwr"])
-def test_numpy_and_torch_optimisers_draw_the_same_particles(method):
-    config = OptimiserConfig(particles=40, steps=4, method=method)
+def test_numpy_and_torch_optimisers_draw_the_same_particles(method, fast_noise):
+    config = OptimiserConfig(particles=40, steps=4, method=method, fast_noise=fast_noise)
     box = np.full(7, 6.0)
     best_numpy, feasible_numpy = optimise(
         random_energy("numpy").score, -box, box, config, torch.Generator().manual_seed(3)
@@ -168,6 +169,21 @@ def test_optimiser_finds_the_optimum_of_a_product_of_gaussians(method):
     best, feasible = optimise(energy.score, -box, box, config, torch.Generator().manual_seed(0))
     assert bool(feasible)
     np.testing.assert_allclose(best.numpy(), optimum, atol=0.05)
+
+
+def test_fast_noise_draws_other_particles_of_the_same_distribution():
+    box, drawn = np.full(7, 6.0), []
+
+    def recording_score(particles):
+        drawn.append(particles)
+        return np.zeros(len(particles)), np.zeros(len(particles))
+
+    for fast in (False, True):
+        config = OptimiserConfig(particles=20000, initial_std=0.5, fast_noise=fast)
+        optimise(recording_score, -box, box, config, torch.Generator().manual_seed(0))
+    assert not np.array_equal(*drawn)
+    for particles in drawn:  # std = initial_std x half-width = 3: clipped at 2 std
+        assert abs(particles.mean()) < 0.05 and particles.std() == pytest.approx(2.877, abs=0.02)
 
 
 def test_optimiser_returns_the_least_violating_particle_when_none_is_feasible():
@@ -202,10 +218,11 @@ def test_cep_is_deterministic_under_a_seed_and_collision_free_in_cage_1():
     np.testing.assert_array_equal(actions[0], actions[1])
 
 
-def test_cep_reaches_past_one_obstacle():
+@pytest.mark.parametrize("fast_noise", [False, True])
+def test_cep_reaches_past_one_obstacle(fast_noise):
     env = gym.make("mg/CageReach-v0", scene="one_obstacle")
     obs, info = env.reset(seed=1)
-    policy = cep_policy(env, seed=1)
+    policy = cep_policy(env, seed=1, fast_noise=fast_noise)
     for _ in range(7500):
         obs, _, terminated, _, info = env.step(policy(obs))
         if terminated or info["success"]:

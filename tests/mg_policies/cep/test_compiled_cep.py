@@ -13,7 +13,12 @@ from mg_policies.cep.puck import PuckCEPController
 from mg_policies.cep.reach import CEPReachController, cep_policy
 from mg_policies.common.sampling import OptimiserConfig
 
-OPTIMISERS = [{}, {"method": "rwr", "steps": 3}, {"steps": 2, "particles": 120, "elite_fraction": 0.2}]
+OPTIMISERS = [
+    {},
+    {"method": "rwr", "steps": 3},
+    {"steps": 2, "particles": 120, "elite_fraction": 0.2},
+    {"particles": 500, "fast_noise": True},
+]
 
 
 def reach_states(scene: str, goal: str, count: int = 40):

@@ -96,9 +96,8 @@ def _score(particles, rows, goal, weight, n_quadratic, bound_rows, lower, n_boun
             total -= weight[k] * residual * residual
         energy[i] = total
         total = 0.0
-        for b in range(n_bounds):
-            if lower[b] > bound[i, b]:
-                total += lower[b] - bound[i, b]
+        for b in range(n_bounds):  # branch-free: the same sum as adding only the positive terms
+            total += max(lower[b] - bound[i, b], 0.0)
         violation[i] = total
 
 

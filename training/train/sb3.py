@@ -38,13 +38,25 @@ def _vector_env(config: RunConfig):
 
     make_one, vec_kwargs = functools.partial(make_env, config), {}
     if config.vectorization == "batched-subprocess" and config.envs > 1:
-        make_one, vec_cls = (lambda: Lockstep(make_env(config))), SubprocBatchedVecEnv
+        make_one, vec_cls = (lambda: Lockstep(_env_in_worker(config))), SubprocBatchedVecEnv
         vec_kwargs = {"processes": min(os.cpu_count() or 1, config.envs)}
     elif config.vectorization.startswith("batched"):
         make_one, vec_cls = (lambda: Lockstep(make_env(config))), BatchedDummyVecEnv
+    elif config.envs > 1:
+        make_one, vec_cls = functools.partial(_env_in_worker, config), SubprocVecEnv
     else:
-        vec_cls = SubprocVecEnv if config.envs > 1 else DummyVecEnv
+        vec_cls = DummyVecEnv
     return make_vec_env(make_one, n_envs=config.envs, seed=config.seed, vec_env_cls=vec_cls, vec_env_kwargs=vec_kwargs)
+
+
+def _env_in_worker(config: RunConfig):
+    """`make_env` in an env worker process, with one torch thread, as the trainer's own: the
+    workers share the cores (two `GraspCost` workers with torch's default threads took 17-24 s
+    per vector step, against 2.4-2.8 s for one env in the trainer's process)."""
+    import torch
+
+    torch.set_num_threads(1)
+    return make_env(config)
 
 
 def new_model(config: RunConfig, vec_env):

@@ -58,6 +58,34 @@ def test_eval_rl_peg_moves_the_wall_and_runs_its_rows_through_the_prepared_field
     assert run["wrapper_kwargs"]["checkpoint"] == str(out / "peg_field.pt")
 
 
+@pytest.mark.slow  # end to end, about a minute: .ci/run's second pass
+def test_eval_rl_pick_trains_the_planners_cost_in_one_process_per_run(tmp_path):
+    out, document = tmp_path / "rl", tmp_path / "rl.json"
+    main(["eval", "rl", "--task", "pick", "--rows", "grasp-cost-untrained,grasp-cost-sac", "--seeds", "1",
+          "--eval-episodes", "1", "--timesteps", "4", "--out", str(out), "--json", str(document)])  # fmt: skip
+    rows = {row["row"]: row for row in json.loads(document.read_text())["rows"]}
+    assert rows["grasp-cost-sac"]["timesteps"] == 4 and rows["grasp-cost-sac"]["wrapper"] == "grasp-cost"
+    run = json.loads((out / "grasp-cost-sac-s0" / "run.json").read_text())
+    assert (run["env_kwargs"], run["envs"], run["vectorization"]) == ({"level": "hard"}, 1, "subprocess")
+    assert run["wrapper_kwargs"] == rl.PICK_COST
+
+
+@pytest.mark.parametrize(
+    "info, collided",
+    [
+        ({"table_contacts": 0, "obstacle_contacts": 0}, False),
+        ({"table_contacts": 0, "obstacle_contacts": 3}, True),  # the pick's obstacles
+        ({"table_contacts": 1}, True),
+        ({"collision": True}, True),
+        ({"success": True}, False),
+    ],
+)
+def test_an_episode_collides_when_the_robot_touched_what_it_must_not(info, collided):
+    from training.train.epoch_log import collided as episode_collided
+
+    assert episode_collided(info) is collided
+
+
 def test_the_peg_field_is_fitted_once_into_the_folder(tmp_path, monkeypatch):
     from mg_envs.se2_peg.scene import insertion_pose
     from mg_policies.iflow import load_checkpoint

@@ -1,4 +1,4 @@
-"""`mg eval rl --task cage | peg`: agents that learn through a structured policy, against the
+"""`mg eval rl --task cage | peg | pick`: agents that learn through a structured policy, against the
 untrained structured policy, a non-learned expert and a direct agent, on starts never trained on.
 
 A task (`TASKS`) is an env and its rows. A *learned* row is one `mg train` run per training
@@ -37,7 +37,6 @@ from training.train.epoch_log import read_progress
 from training.train.run_config import RunConfig
 
 EVAL_SEED = 20000
-EPOCH_STEPS = 2500
 
 # SAC (SB3's defaults but) starting at the structured policy's own action (`prior_start`) and
 # exploring with state-dependent noise (gSDE, std e^-2 at the start): the tuning is described on
@@ -67,6 +66,11 @@ PEG_FIELD_DEMOS, PEG_FIELD_ITERATIONS = 100, 3000  # the 10 % column of `mg eval
 # to find the hole at once; eight gradient steps per vector step (one per agent step)
 PEG_IFLOW = {"checkpoint": PEG_FIELD, "inner_steps": 10, "max_offset": 0.1, "max_angle": 0.15}
 PEG_SAC = {**SAC_FROM_PRIOR, "gradient_steps": 8}
+
+# the pick is one step per episode (a contextual bandit): SAC learns from its 100th pick, and
+# 25 planner trajectories as in `mg eval pick`'s joint-dif row
+PICK_COST = {"particles": 25}
+PICK_SAC = {**SAC_FROM_PRIOR, "learning_starts": 100}
 
 
 def make_peg_field(out: Path) -> None:
@@ -110,8 +114,10 @@ class RLTask:
     env_kwargs: dict
     learned: tuple[LearnedRow, ...]
     fixed: tuple[FixedRow, ...]
-    envs: int = 8  # envs per training run, batched (`--vectorization batched`)
+    envs: int = 8  # envs per training run, batched (`--vectorization batched`) unless `batched` is False
     prepare: Callable[[Path], None] | None = None  # makes the task's `OutFile`s in the folder
+    batched: bool = True  # False: one process per env (a wrapper without a batched form, slow steps)
+    epoch_steps: int = 2500  # agent steps per row of a run's learning curves
 
     def rows(self) -> tuple[str, ...]:
         return tuple(row.name for row in (*self.fixed, *self.learned))
@@ -146,6 +152,19 @@ TASKS = {
             FixedRow("field-at-hole", policy="field", policy_kwargs={"checkpoint": PEG_FIELD}),
         ),
         prepare=make_peg_field,
+    ),
+    # the hard level of the picking benchmark: the agent sets the joint planner's cost per layout
+    "pick": RLTask(
+        env_id="mg/PickClutter-v0",
+        env_kwargs={"level": "hard"},
+        learned=(LearnedRow("grasp-cost-sac", "grasp-cost", "sac", False, PICK_COST, PICK_SAC),),
+        fixed=(
+            FixedRow("grasp-cost-untrained", "grasp-cost", PICK_COST),  # joint-dif with its fixed weights
+            FixedRow("decoupled", policy="decoupled"),
+        ),
+        envs=1,  # a pick plans for 2-3 s on one core; the table's runs share the cores instead
+        batched=False,
+        epoch_steps=50,
     ),
 }
 
@@ -204,8 +223,8 @@ def run_config(job: RLJob) -> RunConfig:
         timesteps=job.timesteps,
         seed=job.seed,
         envs=spec.envs,
-        epoch_steps=EPOCH_STEPS,
-        vectorization="batched" if row.wrapper != "none" else "subprocess",
+        epoch_steps=spec.epoch_steps,
+        vectorization="batched" if row.wrapper != "none" and spec.batched else "subprocess",
         her=row.her,
     )
 

@@ -3,8 +3,9 @@ collisions, written to `progress.csv` and TensorBoard (`tensorboard/`) in the ru
 
 An epoch is `epoch_steps` agent steps, summed over the vectorised envs. An episode counts
 towards the epoch in which it ends. An episode *collides* when the robot touched the table
-(`info["table_contacts"] > 0` at its last step, `mg/PuckHit-v0`'s count for every reward) or
-something it must not touch (`info["collision"]`, the other arm tasks).
+(`info["table_contacts"] > 0` at its last step, `mg/PuckHit-v0`'s count for every reward), an
+obstacle (`info["obstacle_contacts"] > 0`, `mg/PickClutter-v0`) or something it must not touch
+(`info["collision"]`, the other arm tasks).
 """
 
 from __future__ import annotations
@@ -33,7 +34,8 @@ COLUMNS = (
 
 def collided(info: dict[str, Any]) -> bool:
     """Whether the episode that ended with `info` had a robot collision (module docstring)."""
-    return bool(info.get("table_contacts", 0) > 0 or info.get("collision", False))
+    contacts = info.get("table_contacts", 0) + info.get("obstacle_contacts", 0)
+    return bool(contacts > 0 or info.get("collision", False))
 
 
 def succeeded(info: dict[str, Any]) -> bool:

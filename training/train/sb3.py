@@ -52,8 +52,8 @@ def _vector_env(config: RunConfig):
 
 def _env_in_worker(config: RunConfig):
     """`make_env` in an env worker process, with one torch thread, as the trainer's own: the
-    workers share the cores (two `GraspCost` workers with torch's default threads took 17-24 s
-    per vector step, against 2.4-2.8 s for one env in the trainer's process)."""
+    workers share the cores (two `GraspCost` workers took 17-24 s per vector step of two picks
+    with torch's default threads, 3.7-4.7 s with one thread each)."""
     import torch
 
     torch.set_num_threads(1)

@@ -33,8 +33,8 @@ from pathlib import Path
 from typing import Any
 
 from mg_envs.errors import UsageError
+from training.train.actor_rate import check_actor_rate
 from training.train.checkpoints import Checkpoints
-from training.train.critic_warmup import check_critic_warmup
 from training.train.curriculum import check_curriculum
 from training.train.epoch_log import EpochLog, read_progress
 from training.train.hyperparameters import check_hyperparameters
@@ -92,7 +92,7 @@ def train_agent(
         env = make_env(config)  # a bad env, wrapper or argument fails here, before any file is written
         try:
             check_curriculum(config.hyperparameters.get("curriculum"), config.env_kwargs, env)
-            check_critic_warmup(config.algo, config.hyperparameters.get("critic_warmup"))
+            check_actor_rate(config.algo, config.hyperparameters)
             if config.her:
                 config.hyperparameters = her_learning_starts(config, env)
             if config.algo != "torchrl-ppo":

@@ -63,7 +63,8 @@ RULES: dict[str, tuple[Callable[[Any], bool], str]] = {
     "prior_start": ((lambda v: isinstance(v, bool)), "true or false"),  # mg's: training.train.sb3.start_at_prior
     "normalize_observations": ((lambda v: isinstance(v, bool)), "true or false"),  # training.train.observation_norm
     "curriculum": ((lambda v: isinstance(v, dict)), "a JSON object"),  # training.train.curriculum
-    "critic_warmup": _int_at_least(0),  # gradient steps of the critics alone: training.train.critic_warmup
+    "critic_warmup": _int_at_least(0),  # gradient steps of the critics alone: training.train.actor_rate
+    "actor_learning_rate": POSITIVE,  # the actor's own rate: training.train.actor_rate
 }
 TORCHRL_KEYS = ("learning_rate", "n_steps", "batch_size", "gamma", "gae_lambda", "clip_range", "n_epochs",
                 "ent_coef", "vf_coef", "max_grad_norm", "net_arch")  # fmt: skip

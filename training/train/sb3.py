@@ -12,8 +12,8 @@ import numpy as np
 from tqdm import tqdm
 
 from mg_envs.errors import UsageError
+from training.train.actor_rate import set_actor_rate
 from training.train.checkpoints import Checkpoints
-from training.train.critic_warmup import hold_actor
 from training.train.curriculum import Curriculum
 from training.train.epoch_log import EpochLog
 from training.train.observation_norm import normalised_env, save_statistics
@@ -68,7 +68,8 @@ def new_model(config: RunConfig, vec_env):
     prior_start = hyper.pop("prior_start", False)
     hyper.pop("normalize_observations", None)  # the env's: `training.train.observation_norm`
     hyper.pop("curriculum", None)  # the env's: `training.train.curriculum`
-    hyper.pop("critic_warmup", None)  # the trainer's: `training.train.critic_warmup`
+    hyper.pop("critic_warmup", None)  # the trainer's: `training.train.actor_rate`
+    hyper.pop("actor_learning_rate", None)
     noise_std = hyper.pop("action_noise_std", None)
     if noise_std is not None:
         dim = vec_env.action_space.shape[0]
@@ -177,7 +178,8 @@ def train_sb3(
     curriculum.update(vec_env, log.state.timesteps)  # before the first reset
     off_policy = config.algo != "ppo"
     model = _resumed_model(config, out, vec_env, trust) if resume else new_model(config, vec_env)
-    hold_actor(model, config.hyperparameters.get("critic_warmup", 0))
+    hyper = config.hyperparameters
+    set_actor_rate(model, hyper.get("critic_warmup", 0), hyper.get("actor_learning_rate"))
     # the replay buffer (100 MB for the thesis's 200k transitions) is written on Ctrl-C and at the
     # end, the model at every epoch: a killed run resumes with its model and an empty buffer
     save, save_all = _sb3_saver(model, False), _sb3_saver(model, off_policy)

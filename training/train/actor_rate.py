@@ -14,8 +14,7 @@ prior's own outcomes; a smaller actor rate then moves the actor from the prior i
 from __future__ import annotations
 
 from mg_envs.errors import UsageError
-
-OFF_POLICY = ("sac", "td3", "ddpg")
+from training.train.run_config import HER_ALGOS as OFF_POLICY  # SB3's off-policy algorithms
 
 
 def check_actor_rate(algo: str, hyperparameters: dict) -> None:
@@ -23,7 +22,7 @@ def check_actor_rate(algo: str, hyperparameters: dict) -> None:
     critic share one loss and one optimiser)."""
     for name in ("critic_warmup", "actor_learning_rate"):
         if hyperparameters.get(name) is not None and algo not in OFF_POLICY:
-            raise UsageError(f"{name} sets an off-policy actor's learning (sac, td3, ddpg), not {algo}'s")
+            raise UsageError(f"{name} sets an off-policy actor's learning ({', '.join(OFF_POLICY)}), not {algo}'s")
 
 
 def set_actor_rate(model, critic_warmup: int = 0, actor_learning_rate: float | None = None) -> None:

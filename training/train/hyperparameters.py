@@ -66,6 +66,10 @@ RULES: dict[str, tuple[Callable[[Any], bool], str]] = {
     "critic_warmup": _int_at_least(0),  # gradient steps of the critics alone: training.train.actor_rate
     "actor_learning_rate": POSITIVE,  # the actor's own rate: training.train.actor_rate
 }
+# mg's own hyperparameters that SB3's constructors do not take (`training.train.sb3.new_model`
+# leaves them out): read by the envs' wrappers and by mg's trainer
+MG_ONLY_KEYS = ("prior_start", "action_noise_std", "normalize_observations", "curriculum", "critic_warmup",
+                "actor_learning_rate")  # fmt: skip
 TORCHRL_KEYS = ("learning_rate", "n_steps", "batch_size", "gamma", "gae_lambda", "clip_range", "n_epochs",
                 "ent_coef", "vf_coef", "max_grad_norm", "net_arch")  # fmt: skip
 

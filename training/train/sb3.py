@@ -16,6 +16,7 @@ from training.train.actor_rate import set_actor_rate
 from training.train.checkpoints import Checkpoints
 from training.train.curriculum import Curriculum
 from training.train.epoch_log import EpochLog
+from training.train.hyperparameters import MG_ONLY_KEYS
 from training.train.observation_norm import normalised_env, save_statistics
 from training.train.run_config import RunConfig, make_env
 from training.train.sb3_files import (
@@ -64,13 +65,9 @@ def new_model(config: RunConfig, vec_env):
     """A fresh SB3 model of the run: its algorithm and hyperparameters on the env's spaces."""
     from stable_baselines3.common.noise import NormalActionNoise
 
-    hyper = copy.deepcopy(config.hyperparameters)  # SB3 writes into policy_kwargs (use_sde): not into run.json
-    prior_start = hyper.pop("prior_start", False)
-    hyper.pop("normalize_observations", None)  # the env's: `training.train.observation_norm`
-    hyper.pop("curriculum", None)  # the env's: `training.train.curriculum`
-    hyper.pop("critic_warmup", None)  # the trainer's: `training.train.actor_rate`
-    hyper.pop("actor_learning_rate", None)
-    noise_std = hyper.pop("action_noise_std", None)
+    # SB3 writes into policy_kwargs (use_sde): into a copy, not into run.json
+    hyper = {key: copy.deepcopy(value) for key, value in config.hyperparameters.items() if key not in MG_ONLY_KEYS}
+    prior_start, noise_std = config.hyperparameters.get("prior_start"), config.hyperparameters.get("action_noise_std")
     if noise_std is not None:
         dim = vec_env.action_space.shape[0]
         hyper["action_noise"] = NormalActionNoise(np.zeros(dim), np.full(dim, float(noise_std)))
